@@ -1,0 +1,53 @@
+# Two entry points for people: `make demo` (main job) and `make test` (the test suite).
+# Both create .venv from nothing (Python 3.11: the ROS 2 Jazzy wheels are cp311 only).
+SHELL := /bin/bash
+PYTHON ?= python3.11
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed.stamp
+
+# DDS never leaves this machine; each make invocation picks its own domain id.
+export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
+export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 200) + 10 )))
+export ROS_LOG_DIR ?= $(CURDIR)/out/ros_log
+# Never let a caller's ROS bootstrap variables leak into our venv's interpreters.
+unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
+
+.PHONY: all venv demo test lint typecheck pytest bench bags clean
+
+all: test
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt msg_schemas/pyproject.toml msg_schemas/CMakeLists.txt $(wildcard msg_schemas/msg/*.msg)
+	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (the ROS 2 Jazzy wheels need CPython 3.11)"; exit 2; }
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade "pip==26.3" "setuptools==80.9.0" "wheel==0.45.1"
+	$(BIN)/python -m pip install -q -r requirements/runtime.txt -r requirements/dev.txt -r requirements/build.txt
+	$(BIN)/python -m pip install -q --no-build-isolation ./msg_schemas
+	$(BIN)/python -m pip install -q --no-build-isolation --no-deps -e .
+	touch $(STAMP)
+
+demo: venv
+	$(BIN)/liftoff-demo
+
+lint: venv
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+typecheck: venv
+	$(BIN)/mypy
+
+pytest: venv
+	$(BIN)/python -m pytest
+
+test: lint typecheck pytest
+
+bench: venv
+	$(BIN)/python -m benchmarks
+
+bags: venv
+	$(BIN)/liftoff-make-bags bags/
+
+clean:
+	rm -rf $(VENV) out build

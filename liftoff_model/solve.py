@@ -1,0 +1,446 @@
+"""Vectorised solvers for the steady-turn liftoff model of [Li2001].
+
+* :func:`solve_liftoff` -- liftoff speed and roll for many curvatures at once, eqs. (3.19) and
+  (3.20) (or (5.15)-(5.17) with hung cargo), by Newton's method on the roll angle with the
+  lateral acceleration eliminated from the roll equation and complex-step derivatives.
+* :func:`solve_steady` -- the sub-liftoff steady state: roll from (3.20) for a given speed and
+  radius, and the inner-wheel load implied by (3.19).
+
+Results are small frozen objects with a per-point :class:`Status`; nothing here raises for a
+radius without a solution: it says so in ``status``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .equations import Residuals, cargo_angles, inner_wheel_load_n, residuals
+from .trailer import Trailer
+
+Array = Any
+
+_H = 1e-30  # complex step
+_MAX_NEWTON = 60
+_MAX_SECANT = 30
+_SCAN_STEP_RAD = math.radians(0.25)
+_SCAN_SPAN_RAD = math.radians(60.0)
+
+
+class Status(enum.IntEnum):
+    """Outcome of a solve at one point."""
+
+    CONVERGED = 0
+    """Converged to machine precision on the physical branch."""
+    NO_LIFTOFF = 1
+    """The inner wheels never unload on the steady branch (speed grows without bound)."""
+    RADIUS_TOO_SMALL = 2
+    """``R < L / 2``: the geometry of eq. (3.29) does not exist."""
+    NOT_CONVERGED = 3
+    """The iteration did not converge (should not happen; reported, never hidden)."""
+    LIFTED = 4
+    """Steady state asked beyond liftoff: the inner wheels are off the ground."""
+    STATICALLY_UNSTABLE = 5
+    """The trailer has no upright equilibrium at rest (spring too soft or load off-centre)."""
+
+
+def _direction_sign(direction: str | int) -> int:
+    if direction in ("left", 1, +1):
+        return 1
+    if direction in ("right", -1):
+        return -1
+    raise ValueError(f"direction must be 'left' or 'right' (or +1/-1), got {direction!r}")
+
+
+# --------------------------------------------------------------------------------------
+# Branch helpers: lateral acceleration eliminated from the roll equation (3.20).
+# --------------------------------------------------------------------------------------
+def _accel_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tuple[Array, Residuals]:
+    """Lateral acceleration ``a(psi)`` solving (3.20) at roll ``psi``; exact and complex-safe.
+
+    Without hung cargo (3.20) is affine in ``a`` (two evaluations give it exactly); with hung
+    cargo the cord direction makes it mildly nonlinear and a secant iteration finishes it.
+    """
+    r0 = residuals(trailer, psi, 0.0, kappa, side)
+    r1 = residuals(trailer, psi, 1.0, kappa, side)
+    slope = r1.roll - r0.roll
+    accel = -r0.roll / slope
+    if not trailer.hung_cargos:
+        lift = r0.lift + accel * (r1.lift - r0.lift)
+        return accel, Residuals(roll=0.0 * accel, lift=lift, cargo=r0.cargo)
+    a_prev, f_prev = 1.0 + 0.0 * accel, r1.roll
+    res = residuals(trailer, psi, accel, kappa, side)
+    for _ in range(_MAX_SECANT):
+        f = res.roll
+        denom = f - f_prev
+        safe = np.where(np.abs(denom) > 0, denom, 1.0)
+        step = np.where(np.abs(denom) > 0, f * (accel - a_prev) / safe, 0.0)
+        a_prev, f_prev = accel, f
+        accel = accel - step
+        res = residuals(trailer, psi, accel, kappa, side)
+        if np.all(np.abs(np.real(step)) <= 1e-15 * (1.0 + np.abs(np.real(accel)))):
+            break
+    return accel, res
+
+
+def _lift_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tuple[Array, Array]:
+    """(3.19) residual along the steady branch, and the branch's lateral acceleration."""
+    accel, res = _accel_on_branch(trailer, psi, kappa, side)
+    return res.lift, accel
+
+
+def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
+    """Outward roll at rest, ``a = 0`` in (3.20) (rad); nonzero only with lateral offsets.
+
+    Raises
+    ------
+    ValueError
+        If the trailer has no upright equilibrium within +-30 deg.
+    """
+
+    def f(psi: float) -> float:
+        return float(np.real(residuals(trailer, psi, 0.0, 0.0, side).roll))
+
+    lo, hi = -math.radians(30.0), math.radians(30.0)
+    if f(lo) * f(hi) > 0:
+        raise ValueError("no static equilibrium: roll stiffness too low for this load")
+    return float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+
+
+# --------------------------------------------------------------------------------------
+# Liftoff
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CargoSwing:
+    """Steady angles of one hung cargo at liftoff (section 5.2 in [Li2001])."""
+
+    swing_rad: float
+    """Angle between the cord and the cargo box's downward axis (rad)."""
+    azimuth_rad: float
+    """Swing direction in the floor plane from outboard toward the rear (rad); + = backward."""
+
+
+@dataclass(frozen=True)
+class LiftoffSolution:
+    """Liftoff speed and roll at many curvatures for one turn direction.
+
+    Attributes are arrays of the shape of ``curvature_per_m``; values are ``nan`` where
+    ``status`` is not CONVERGED, except ``speed_mps = inf`` for NO_LIFTOFF.
+    """
+
+    curvature_per_m: np.ndarray
+    direction: int
+    """+1 left turn, -1 right turn (REP 103 sign of the yaw rate)."""
+    speed_mps: np.ndarray
+    """Liftoff speed ``v`` (m/s); ``inf`` on a straight road."""
+    roll_rad: np.ndarray
+    """Outward roll ``psi`` of the cargo box at liftoff (rad, >= 0 for an outward lean)."""
+    lateral_accel_mps2: np.ndarray
+    """Lateral acceleration ``v**2 / R`` at liftoff (m/s^2), finite on a straight road."""
+    status: np.ndarray
+    """:class:`Status` codes (int8)."""
+    iterations: np.ndarray
+    """Newton iterations used."""
+    swing_rad: np.ndarray
+    """Cord swing of each hung cargo, shape ``(n_cargo,) + curvature.shape`` (rad)."""
+    azimuth_rad: np.ndarray
+    """Cord azimuth of each hung cargo, same shape as ``swing_rad`` (rad)."""
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where the solve converged on the physical branch."""
+        return self.status == Status.CONVERGED
+
+    @property
+    def radius_m(self) -> np.ndarray:
+        """Path radius ``1 / kappa`` (m, ``inf`` when straight)."""
+        with np.errstate(divide="ignore"):
+            return 1.0 / self.curvature_per_m
+
+
+@dataclass(frozen=True)
+class LiftoffPoint:
+    """Liftoff at one radius and direction (scalar view of :class:`LiftoffSolution`)."""
+
+    radius_m: float
+    direction: int
+    speed_mps: float
+    roll_rad: float
+    lateral_accel_mps2: float
+    status: Status
+    cargos: tuple[CargoSwing, ...]
+
+    @property
+    def converged(self) -> bool:
+        """True when the solve converged."""
+        return self.status == Status.CONVERGED
+
+
+def _bracket_root(trailer: Trailer, kappa: float, side: int) -> tuple[Status, float]:
+    """Robust scalar solve: scan the steady branch from rest for the first liftoff root."""
+    try:
+        psi0 = static_roll_rad(trailer, side)
+    except ValueError:
+        return Status.STATICALLY_UNSTABLE, math.nan
+    grid = psi0 + np.arange(1, int(_SCAN_SPAN_RAD / _SCAN_STEP_RAD) + 1) * _SCAN_STEP_RAD
+    grid = np.concatenate(([psi0], grid))
+    lift, accel = _lift_on_branch(trailer, grid, np.full_like(grid, kappa), side)
+    lift = np.real(lift)
+    accel = np.real(accel)
+    if not lift[0] * side < 0:  # inner wheels unloaded at rest
+        return Status.STATICALLY_UNSTABLE, math.nan
+    for i in range(1, grid.size):
+        if not (np.isfinite(accel[i]) and accel[i] >= 0.0 and accel[i] >= accel[i - 1]):
+            return Status.NO_LIFTOFF, math.nan  # branch turns back or blows up
+        if lift[i] * side >= 0.0:
+
+            def f(psi: float) -> float:
+                return float(np.real(_lift_on_branch(trailer, psi, kappa, side)[0]))
+
+            root = brentq(f, grid[i - 1], grid[i], xtol=1e-16, rtol=4 * np.finfo(float).eps)
+            return Status.CONVERGED, float(root)
+    return Status.NO_LIFTOFF, math.nan
+
+
+def _newton_liftoff(
+    trailer: Trailer, kappa: np.ndarray, side: int, psi_start: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on ``psi`` for (3.19) along the (3.20) branch, vectorised over ``kappa``."""
+    psi = psi_start.astype(float).copy()
+    done = np.zeros(psi.shape, dtype=bool)
+    iters = np.zeros(psi.shape, dtype=np.int32)
+    tol = 8 * np.finfo(float).eps
+    for _ in range(_MAX_NEWTON):
+        active = ~done
+        if not active.any():
+            break
+        pa = psi[active]
+        lift, _ = _lift_on_branch(trailer, pa + 1j * _H, kappa[active], side)
+        f = np.real(lift)
+        df = np.imag(lift) / _H
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = f / df
+        step = np.where(np.isfinite(step), step, 0.0)
+        step = np.clip(step, -0.05, 0.05)
+        psi[active] = pa - step
+        iters[active] += 1
+        small = np.abs(step) <= tol * np.maximum(1.0, np.abs(pa))
+        idx = np.flatnonzero(active)
+        done[idx[small]] = True
+    return psi, done, iters
+
+
+def solve_liftoff(
+    trailer: Trailer,
+    *,
+    radius_m: Array | None = None,
+    curvature_per_m: Array | None = None,
+    direction: str | int = "left",
+) -> LiftoffSolution:
+    """Liftoff speed and roll angle, eqs. (3.19)-(3.33) in [Li2001], for many radii at once.
+
+    Parameters
+    ----------
+    trailer
+        The trailer (with or without hung cargos, chapter 5).
+    radius_m, curvature_per_m
+        Path radius of the undercarriage (m) or its curvature ``1/R`` (1/m, 0 = straight);
+        give exactly one.  Any shape; negative values are not allowed (use ``direction``).
+    direction
+        ``"left"`` (+1) or ``"right"`` (-1); both are computed, never mirrored.
+
+    Returns
+    -------
+    LiftoffSolution
+    """
+    side = _direction_sign(direction)
+    if (radius_m is None) == (curvature_per_m is None):
+        raise ValueError("give exactly one of radius_m and curvature_per_m")
+    if radius_m is not None:
+        r = np.asarray(radius_m, dtype=float)
+        if np.any(r <= 0) or np.any(np.isnan(r)):
+            raise ValueError("radius_m must be positive")
+        with np.errstate(divide="ignore"):
+            kappa = 1.0 / r
+    else:
+        kappa = np.asarray(curvature_per_m, dtype=float)
+        if np.any(kappa < 0) or np.any(np.isnan(kappa)):
+            raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    shape = kappa.shape
+    k = kappa.reshape(-1)
+    n = k.size
+    status = np.full(n, Status.NOT_CONVERGED, dtype=np.int8)
+    psi = np.full(n, np.nan)
+    iters = np.zeros(n, dtype=np.int32)
+
+    valid = k <= 2.0 / trailer.kingpin_to_roll_centre_m
+    status[~valid] = Status.RADIUS_TOO_SMALL
+
+    # Start every curvature from the straight-road root (liftoff roll barely depends on R).
+    st0, psi_straight = _bracket_root(trailer, 0.0, side)
+    if st0 in (Status.STATICALLY_UNSTABLE,):
+        status[valid] = st0
+    elif valid.any():
+        start = np.full(int(valid.sum()), psi_straight if st0 == Status.CONVERGED else 0.0)
+        if st0 == Status.CONVERGED:
+            p, ok, it = _newton_liftoff(trailer, k[valid], side, start)
+        else:
+            p, ok, it = start, np.zeros(start.shape, dtype=bool), np.zeros(start.shape, np.int32)
+        vi = np.flatnonzero(valid)
+        psi[vi] = p
+        iters[vi] = it
+        status[vi[ok]] = Status.CONVERGED
+        # Anything Newton could not settle is solved by the robust scalar bracket.
+        for i in vi[~ok]:
+            st, root = _bracket_root(trailer, float(k[i]), side)
+            status[i] = st
+            psi[i] = root
+
+    conv = status == Status.CONVERGED
+    accel = np.full(n, np.nan)
+    n_cargo = len(trailer.hung_cargos)
+    swing = np.full((n_cargo, n), np.nan)
+    azimuth = np.full((n_cargo, n), np.nan)
+    if conv.any():
+        a, res = _accel_on_branch(trailer, psi[conv], k[conv], side)
+        accel[conv] = np.real(a)
+        if n_cargo:
+            res = residuals(trailer, psi[conv], accel[conv], k[conv], side)
+            for j, e in enumerate(res.cargo.direction):
+                sw, az = cargo_angles(trailer, psi[conv], side, e)
+                swing[j, conv] = sw
+                azimuth[j, conv] = az
+        # Physical branch: positive lateral acceleration.
+        bad = np.flatnonzero(conv)[~(accel[conv] > 0)]
+        status[bad] = Status.NOT_CONVERGED
+        conv = status == Status.CONVERGED
+    with np.errstate(divide="ignore", invalid="ignore"):
+        speed = np.where(k > 0, np.sqrt(accel / np.where(k > 0, k, 1.0)), np.inf)
+    speed = np.where(conv, speed, np.where(status == Status.NO_LIFTOFF, np.inf, np.nan))
+    psi = np.where(conv, psi, np.nan)
+    accel = np.where(conv, accel, np.nan)
+    return LiftoffSolution(
+        curvature_per_m=kappa,
+        direction=side,
+        speed_mps=speed.reshape(shape),
+        roll_rad=psi.reshape(shape),
+        lateral_accel_mps2=accel.reshape(shape),
+        status=status.reshape(shape),
+        iterations=iters.reshape(shape),
+        swing_rad=swing.reshape((n_cargo, *shape)),
+        azimuth_rad=azimuth.reshape((n_cargo, *shape)),
+    )
+
+
+def liftoff(trailer: Trailer, radius_m: float, direction: str | int = "left") -> LiftoffPoint:
+    """Liftoff speed and roll at one radius (see :func:`solve_liftoff`)."""
+    sol = solve_liftoff(trailer, radius_m=np.array([radius_m]), direction=direction)
+    cargos = tuple(
+        CargoSwing(float(sol.swing_rad[j, 0]), float(sol.azimuth_rad[j, 0]))
+        for j in range(sol.swing_rad.shape[0])
+    )
+    return LiftoffPoint(
+        radius_m=float(radius_m),
+        direction=sol.direction,
+        speed_mps=float(sol.speed_mps[0]),
+        roll_rad=float(sol.roll_rad[0]),
+        lateral_accel_mps2=float(sol.lateral_accel_mps2[0]),
+        status=Status(int(sol.status[0])),
+        cargos=cargos,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# Sub-liftoff steady state
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SteadyState:
+    """Steady turn below liftoff: roll from (3.20), inner-wheel load from (3.19)."""
+
+    roll_rad: np.ndarray
+    """Outward roll of the cargo box (rad)."""
+    inner_wheel_load_n: np.ndarray
+    """Vertical load on the inner wheels (N); zero at liftoff, negative beyond it."""
+    status: np.ndarray
+    """:class:`Status` codes; LIFTED where the inner-wheel load is negative."""
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where the roll equation converged and the wheels are on the ground."""
+        return self.status == Status.CONVERGED
+
+
+def solve_steady(
+    trailer: Trailer,
+    *,
+    lateral_accel_mps2: Array,
+    curvature_per_m: Array,
+    direction: str | int = "left",
+    roll_guess_rad: Array | None = None,
+) -> SteadyState:
+    """Steady roll ``psi(a, kappa)`` from (3.20) and the inner-wheel load from (3.19).
+
+    The thesis leaves the sub-liftoff roll "beyond the scope" (section 4.1.1); it is the same
+    moment balance (3.20) solved for ``psi`` with the speed given.
+
+    Parameters
+    ----------
+    lateral_accel_mps2
+        ``v**2 / R`` (m/s^2), >= 0.
+    curvature_per_m
+        ``1 / R`` (1/m), >= 0.
+    direction
+        ``"left"`` or ``"right"``.
+    roll_guess_rad
+        Optional starting roll for Newton's method (rad).
+    """
+    side = _direction_sign(direction)
+    a, k = np.broadcast_arrays(
+        np.asarray(lateral_accel_mps2, dtype=float), np.asarray(curvature_per_m, dtype=float)
+    )
+    shape = a.shape
+    a = a.reshape(-1)
+    k = k.reshape(-1)
+    try:
+        psi0 = static_roll_rad(trailer, side)
+    except ValueError:
+        nan = np.full(shape, np.nan)
+        return SteadyState(nan, nan, np.full(shape, Status.STATICALLY_UNSTABLE, np.int8))
+    if roll_guess_rad is None:
+        psi = np.full(a.shape, psi0)
+    else:
+        psi = np.broadcast_to(np.asarray(roll_guess_rad, float), shape).reshape(-1).copy()
+    done = np.zeros(a.shape, dtype=bool)
+    tol = 8 * np.finfo(float).eps
+    for _ in range(_MAX_NEWTON):
+        act = ~done
+        if not act.any():
+            break
+        r = residuals(trailer, psi[act] + 1j * _H, a[act], k[act], side).roll
+        step = np.real(r) / (np.imag(r) / _H)
+        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
+        psi[act] -= step
+        idx = np.flatnonzero(act)
+        done[idx[np.abs(step) <= tol * np.maximum(1.0, np.abs(psi[act]))]] = True
+    res = residuals(trailer, psi, a, k, side)
+    load = np.real(inner_wheel_load_n(trailer, res.lift, side))
+    status = np.where(done, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
+    status[done & (load < 0)] = Status.LIFTED
+    status[k > 2.0 / trailer.kingpin_to_roll_centre_m] = Status.RADIUS_TOO_SMALL
+    return SteadyState(psi.reshape(shape), load.reshape(shape), status.reshape(shape))
+
+
+def steady_roll(
+    trailer: Trailer, speed_mps: float, radius_m: float, direction: str | int = "left"
+) -> SteadyState:
+    """Steady roll and inner-wheel load at a speed and radius (scalar convenience)."""
+    kappa = 0.0 if math.isinf(radius_m) else 1.0 / radius_m
+    accel = speed_mps**2 * kappa
+    return solve_steady(
+        trailer, lateral_accel_mps2=accel, curvature_per_m=kappa, direction=direction
+    )
