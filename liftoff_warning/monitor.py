@@ -1,0 +1,592 @@
+"""The liftoff monitor: pure logic shared by the ROS node and the replay tool (no rclpy).
+
+Inputs arrive one sample at a time with their header stamps (seconds): speed (m/s), yaw rate
+(rad/s, REP 103: left turn > 0) and cargo-box roll (rad, REP 103: leaning right > 0).  Each
+sample yields one :class:`Evaluation` (the content of a ``LiftoffMargin`` message and of the
+warning level).  Time comes only from the stamps passed in, never from a wall clock, so the
+same sequence always gives the same output (replay == live).
+
+Curvature is estimated in its robust form ``kappa = omega v / max(v, v_min)**2``: finite on a
+straight road and as ``v -> 0``, with the sign giving the turn direction.  Speed, curvature
+and roll are low-pass filtered; their trends drive the time-to-liftoff prediction.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
+
+from liftoff_model.table import LiftoffTable
+
+INF = math.inf
+
+
+class Level(enum.IntEnum):
+    """Warning levels, as in ``liftoff_msgs/msg/LiftoffWarning``."""
+
+    OK = 0
+    ADVISORY = 1
+    WARNING = 2
+    CRITICAL = 3
+    UNAVAILABLE = 255
+
+
+@dataclass(frozen=True)
+class MonitorParams:
+    """Thresholds, filters and input limits of the monitor (all SI).
+
+    Default thresholds: the model's liftoff speed is a *steady-state* figure, and in real
+    manoeuvres rollover has been observed well below the static threshold (dynamic
+    thresholds about 25 % below static in a field test).  Lateral acceleration goes with
+    the square of speed, so the dynamic threshold, 0.75 of the static lateral acceleration,
+    is a speed ratio of sqrt(0.75) = 0.866: that is CRITICAL.  WARNING comes at 0.80
+    (0.64 of the static lateral acceleration, 0.11 below the dynamic threshold), ADVISORY at
+    0.70 (0.49).  Roll ratios follow the lateral-acceleration ratios (the steady roll is
+    nearly linear in lateral acceleration): 0.50 / 0.64 / 0.75.  The time-to-liftoff levels
+    (6 / 3.5 / 1.5 s) give a driver at least the ~2.5 s perception-reaction time before a
+    predicted liftoff; they apply only once the speed ratio is at least 0.6 so that short
+    transients (a lane change) at low severity do not raise alarms.
+    """
+
+    advisory_speed_ratio: float = 0.70
+    warning_speed_ratio: float = 0.80
+    critical_speed_ratio: float = 0.866
+    advisory_roll_ratio: float = 0.50
+    warning_roll_ratio: float = 0.64
+    critical_roll_ratio: float = 0.75
+    advisory_ttl_s: float = 6.0
+    warning_ttl_s: float = 3.5
+    critical_ttl_s: float = 1.5
+    ttl_min_speed_ratio: float = 0.60
+    ttl_horizon_s: float = 10.0
+    hysteresis_ratio: float = 0.03
+    hysteresis_ttl_s: float = 1.0
+    hold_time_s: float = 1.0
+    stale_timeout_s: float = 0.5
+    speed_filter_tau_s: float = 0.15
+    curvature_filter_tau_s: float = 0.25
+    roll_filter_tau_s: float = 0.15
+    trend_filter_tau_s: float = 0.6
+    min_speed_for_curvature_mps: float = 2.0
+    straight_curvature_per_m: float = 2.0e-4
+    roll_excess_rad: float = math.radians(1.0)
+    roll_excess_fraction: float = 0.35
+    roll_excess_hold_s: float = 1.0
+    roll_excess_min_accel_ratio: float = 0.2
+    max_speed_mps: float = 70.0
+    min_speed_mps: float = -0.5
+    max_yaw_rate_rps: float = 2.0
+    max_roll_rad: float = math.radians(45.0)
+    max_clock_jump_s: float = 5.0
+    recovery_samples: int = 3
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the parameter and allowed range if inconsistent."""
+        for f in fields(self):
+            spec = PARAM_RANGES[f.name]
+            v = getattr(self, f.name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and spec[0] <= v <= spec[1]):
+                raise ValueError(f"{f.name} = {v!r}: allowed range [{spec[0]:g}, {spec[1]:g}]"
+                                 f" ({spec[2]})")
+        for kind in ("speed_ratio", "roll_ratio"):
+            a, w, c = (getattr(self, f"{lvl}_{kind}") for lvl in ("advisory", "warning",
+                                                                    "critical"))
+            if not a < w < c:
+                raise ValueError(f"thresholds must increase: advisory_{kind} < warning_{kind} "
+                                 f"< critical_{kind} (got {a:g}, {w:g}, {c:g})")
+        if not self.advisory_ttl_s > self.warning_ttl_s > self.critical_ttl_s:
+            raise ValueError("thresholds must decrease: advisory_ttl_s > warning_ttl_s > "
+                             f"critical_ttl_s (got {self.advisory_ttl_s:g}, "
+                             f"{self.warning_ttl_s:g}, {self.critical_ttl_s:g})")
+        if self.advisory_ttl_s > self.ttl_horizon_s:
+            raise ValueError("advisory_ttl_s must not exceed ttl_horizon_s")
+
+
+#: Allowed range and meaning of every parameter (used by validation and ROS descriptors).
+PARAM_RANGES: dict[str, tuple[float, float, str]] = {
+    "advisory_speed_ratio": (0.1, 2.0, "speed / liftoff speed for ADVISORY"),
+    "warning_speed_ratio": (0.1, 2.0, "speed / liftoff speed for WARNING"),
+    "critical_speed_ratio": (0.1, 2.0, "speed / liftoff speed for CRITICAL"),
+    "advisory_roll_ratio": (0.05, 2.0, "outward roll / liftoff roll for ADVISORY"),
+    "warning_roll_ratio": (0.05, 2.0, "outward roll / liftoff roll for WARNING"),
+    "critical_roll_ratio": (0.05, 2.0, "outward roll / liftoff roll for CRITICAL"),
+    "advisory_ttl_s": (0.1, 60.0, "time to liftoff for ADVISORY (s)"),
+    "warning_ttl_s": (0.1, 60.0, "time to liftoff for WARNING (s)"),
+    "critical_ttl_s": (0.05, 60.0, "time to liftoff for CRITICAL (s)"),
+    "ttl_min_speed_ratio": (0.0, 1.0, "speed ratio below which time to liftoff is ignored"),
+    "ttl_horizon_s": (0.5, 120.0, "prediction horizon (s)"),
+    "hysteresis_ratio": (0.0, 0.5, "ratio band below a threshold before stepping down"),
+    "hysteresis_ttl_s": (0.0, 30.0, "time-to-liftoff band before stepping down (s)"),
+    "hold_time_s": (0.0, 30.0, "minimum time at a level before stepping down (s)"),
+    "stale_timeout_s": (0.01, 30.0, "input silence before UNAVAILABLE (s)"),
+    "speed_filter_tau_s": (0.0, 10.0, "speed low-pass time constant (s)"),
+    "curvature_filter_tau_s": (0.0, 10.0, "curvature (R estimate) low-pass time constant (s)"),
+    "roll_filter_tau_s": (0.0, 10.0, "roll low-pass time constant (s)"),
+    "trend_filter_tau_s": (0.01, 30.0, "time constant of the speed/curvature trends (s)"),
+    "min_speed_for_curvature_mps": (0.1, 20.0, "speed below which curvature is damped (m/s)"),
+    "straight_curvature_per_m": (0.0, 0.01, "curvature treated as straight road (1/m)"),
+    "roll_excess_rad": (0.0, 0.5, "roll above the model's expected roll to flag (rad)"),
+    "roll_excess_fraction": (0.0, 5.0, "relative roll excess to flag"),
+    "roll_excess_hold_s": (0.0, 30.0, "how long the roll excess must persist (s)"),
+    "roll_excess_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed to judge roll"),
+    "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
+    "min_speed_mps": (-10.0, 0.0, "most negative plausible speed (m/s)"),
+    "max_yaw_rate_rps": (0.1, 10.0, "largest plausible yaw rate (rad/s)"),
+    "max_roll_rad": (0.01, 1.5, "largest plausible roll (rad)"),
+    "max_clock_jump_s": (0.1, 3600.0, "backward stamp jump treated as a clock reset (s)"),
+    "recovery_samples": (1, 1000, "good samples needed before a faulted input is trusted"),
+}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One evaluation of the margins: the content of a LiftoffMargin + the level."""
+
+    stamp_s: float
+    valid: bool
+    level: Level
+    reason: str
+    speed_mps: float = math.nan
+    yaw_rate_rps: float = math.nan
+    curvature_per_m: float = math.nan
+    path_radius_m: float = math.nan
+    turn_direction: int = 0
+    liftoff_speed_mps: float = math.nan
+    speed_margin_mps: float = math.nan
+    speed_ratio: float = math.nan
+    lateral_accel_mps2: float = math.nan
+    liftoff_lateral_accel_mps2: float = math.nan
+    lateral_accel_ratio: float = math.nan
+    roll_rad: float = math.nan
+    liftoff_roll_rad: float = math.nan
+    roll_ratio: float = math.nan
+    expected_roll_rad: float = math.nan
+    roll_excess_rad: float = math.nan
+    time_to_liftoff_s: float = math.nan
+    level_changed: bool = False
+
+
+@dataclass
+class _Input:
+    name: str
+    last_stamp: float = -INF
+    value: float = math.nan
+    filtered: float = math.nan
+    fault: str = ""
+    good_run: int = 0
+    rejected: int = 0
+    backwards_run: int = 0
+    received: int = 0
+
+
+@dataclass
+class _Trend:
+    """Low-pass value and filtered derivative on irregular stamps."""
+
+    value: float = math.nan
+    rate: float = 0.0
+    stamp: float = math.nan
+
+    def update(self, x: float, t: float, tau: float, tau_rate: float) -> None:
+        if not math.isfinite(self.value) or not math.isfinite(self.stamp):
+            self.value, self.rate, self.stamp = x, 0.0, t
+            return
+        dt = t - self.stamp
+        if dt <= 0:
+            return
+        alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
+        prev = self.value
+        self.value = prev + alpha * (x - prev)
+        beta = 1.0 - math.exp(-dt / tau_rate)
+        self.rate += beta * ((self.value - prev) / dt - self.rate)
+        self.stamp = t
+
+
+@dataclass
+class MonitorStats:
+    """Counters for diagnostics."""
+
+    evaluations: int = 0
+    rejected: dict[str, int] = field(default_factory=dict)
+    clock_resets: int = 0
+    unavailable: int = 0
+
+
+class LiftoffMonitor:
+    """Stateful margin and level computation from speed, yaw-rate and roll samples.
+
+    Parameters
+    ----------
+    table
+        Liftoff lookup table of the configured trailer.
+    params
+        Thresholds and filters; validated.
+    """
+
+    INPUTS = ("speed", "yaw_rate", "roll")
+
+    def __init__(self, table: LiftoffTable, params: MonitorParams | None = None) -> None:
+        self.params = params or MonitorParams()
+        self.params.validate()
+        self.table = table
+        self.stats = MonitorStats()
+        self._reset_state()
+
+    # -- configuration --------------------------------------------------------------------
+    def set_table(self, table: LiftoffTable) -> None:
+        """Swap the trailer table (filters and levels keep running)."""
+        self.table = table
+
+    def set_params(self, params: MonitorParams) -> None:
+        """Swap parameters after validating them (raises ``ValueError``, keeps the old)."""
+        params.validate()
+        self.params = params
+
+    def with_params(self, **changes: Any) -> MonitorParams:
+        """Current parameters with some changed, validated (not applied)."""
+        p = replace(self.params, **changes)
+        p.validate()
+        return p
+
+    def _reset_state(self) -> None:
+        self._in = {n: _Input(n) for n in self.INPUTS}
+        self._speed = _Trend()
+        self._curv = _Trend()
+        self._roll = _Trend()
+        self._level = Level.UNAVAILABLE
+        self._level_since = -INF
+        self._below_since = -INF
+        self._excess_since = INF
+        self._now = -INF
+        self._last: Evaluation | None = None
+
+    @property
+    def level(self) -> Level:
+        """Current level."""
+        return self._level
+
+    @property
+    def last(self) -> Evaluation | None:
+        """The latest evaluation."""
+        return self._last
+
+    def input_status(self) -> dict[str, dict[str, Any]]:
+        """Per-input diagnostics: last stamp, fault, received and rejected counts."""
+        return {n: {"last_stamp_s": i.last_stamp, "fault": i.fault, "received": i.received,
+                    "rejected": i.rejected, "age_s": self._now - i.last_stamp}
+                for n, i in self._in.items()}
+
+    # -- inputs ---------------------------------------------------------------------------
+    def on_speed(self, stamp_s: float, speed_mps: float) -> Evaluation:
+        """A speed sample (TwistStamped ``twist.linear.x``)."""
+        self._accept("speed", stamp_s, speed_mps)
+        return self._evaluate(stamp_s)
+
+    def on_yaw_rate(self, stamp_s: float, yaw_rate_rps: float) -> Evaluation:
+        """A yaw-rate sample (Imu ``angular_velocity.z``)."""
+        self._accept("yaw_rate", stamp_s, yaw_rate_rps)
+        return self._evaluate(stamp_s)
+
+    def on_roll(self, stamp_s: float, roll_rad: float) -> Evaluation:
+        """A roll sample (from the Imu orientation)."""
+        self._accept("roll", stamp_s, roll_rad)
+        return self._evaluate(stamp_s)
+
+    def on_imu(self, stamp_s: float, yaw_rate_rps: float, roll_rad: float) -> Evaluation:
+        """Yaw rate and roll from one IMU message (when both inputs share a topic)."""
+        self._accept("yaw_rate", stamp_s, yaw_rate_rps)
+        self._accept("roll", stamp_s, roll_rad)
+        return self._evaluate(stamp_s)
+
+    def check(self, now_s: float) -> Evaluation:
+        """Periodic evaluation at ``now_s`` without a new sample (staleness, heartbeat)."""
+        if math.isfinite(now_s) and now_s > self._now:
+            self._now = now_s
+        return self._evaluate(self._now, sample=False)
+
+    def _limits(self, name: str) -> tuple[float, float]:
+        p = self.params
+        if name == "speed":
+            return p.min_speed_mps, p.max_speed_mps
+        if name == "yaw_rate":
+            return -p.max_yaw_rate_rps, p.max_yaw_rate_rps
+        return -p.max_roll_rad, p.max_roll_rad
+
+    def _accept(self, name: str, stamp: float, value: float) -> None:
+        p = self.params
+        inp = self._in[name]
+        inp.received += 1
+        try:
+            stamp = float(stamp)
+            value = float(value)
+        except (TypeError, ValueError):
+            self._reject(inp, "not a number")
+            return
+        if not math.isfinite(stamp):
+            self._reject(inp, "stamp is not finite")
+            return
+        if stamp <= inp.last_stamp:
+            back = inp.last_stamp - stamp
+            inp.backwards_run += 1
+            if back > p.max_clock_jump_s and inp.backwards_run >= p.recovery_samples:
+                self.stats.clock_resets += 1
+                self._reset_state()  # the clock restarted (e.g. a replay looped): start anew
+                self._accept(name, stamp, value)
+                return
+            what = "duplicated stamp" if back == 0 else f"stamp went back {back:.3f} s"
+            self._reject(inp, what)
+            return
+        inp.backwards_run = 0
+        lo, hi = self._limits(name)
+        if not math.isfinite(value):
+            inp.last_stamp = stamp
+            self._now = max(self._now, stamp)
+            self._reject(inp, f"value is {value}")
+            return
+        if not lo <= value <= hi:
+            inp.last_stamp = stamp
+            self._now = max(self._now, stamp)
+            self._reject(inp, f"implausible value {value:.4g} (allowed {lo:g}..{hi:g})")
+            return
+        inp.last_stamp = stamp
+        self._now = max(self._now, stamp)
+        inp.value = value
+        if inp.fault:
+            inp.good_run += 1
+            if inp.good_run >= p.recovery_samples:
+                inp.fault = ""
+        if name == "speed":
+            self._speed.update(max(value, 0.0), stamp, p.speed_filter_tau_s,
+                               p.trend_filter_tau_s)
+        elif name == "roll":
+            self._roll.update(value, stamp, p.roll_filter_tau_s, p.trend_filter_tau_s)
+        else:
+            self._update_curvature(stamp)
+
+    def _reject(self, inp: _Input, why: str) -> None:
+        inp.fault = why
+        inp.good_run = 0
+        inp.rejected += 1
+        self.stats.rejected[inp.name] = self.stats.rejected.get(inp.name, 0) + 1
+
+    def _update_curvature(self, stamp: float) -> None:
+        p = self.params
+        v = self._speed.value
+        w = self._in["yaw_rate"].value
+        if not (math.isfinite(v) and math.isfinite(w)):
+            return
+        vmin = p.min_speed_for_curvature_mps
+        kappa = w * v / max(v, vmin) ** 2
+        self._curv.update(kappa, stamp, p.curvature_filter_tau_s, p.trend_filter_tau_s)
+
+    # -- evaluation -----------------------------------------------------------------------
+    def _unavailable_reason(self, now: float) -> str:
+        p = self.params
+        missing = [n for n, i in self._in.items() if i.received == 0]
+        if missing:
+            return "waiting for input: " + ", ".join(missing)
+        problems = []
+        for n, i in self._in.items():
+            if i.fault:
+                problems.append(f"{n}: {i.fault}")
+            elif now - i.last_stamp > p.stale_timeout_s:
+                problems.append(f"{n} stale: no message for {now - i.last_stamp:.2f} s "
+                                f"(timeout {p.stale_timeout_s:g} s)")
+        if not problems and not (math.isfinite(self._speed.value)
+                                 and math.isfinite(self._curv.value)
+                                 and math.isfinite(self._roll.value)):
+            problems.append("warming up")
+        return "; ".join(problems)
+
+    def _evaluate(self, now: float, sample: bool = True) -> Evaluation:
+        self.stats.evaluations += 1
+        now = max(now, self._now) if math.isfinite(self._now) else now
+        why = self._unavailable_reason(now)
+        if why:
+            return self._publish(Evaluation(stamp_s=now, valid=False, level=Level.UNAVAILABLE,
+                                            reason=why,
+                                            speed_mps=self._in["speed"].value,
+                                            yaw_rate_rps=self._in["yaw_rate"].value,
+                                            roll_rad=self._in["roll"].value), now)
+        ev = self._margins(now)
+        if ev is None:
+            return self._publish(Evaluation(stamp_s=now, valid=False, level=Level.UNAVAILABLE,
+                                            reason="no liftoff figures for this state (outside the model)"),
+                                 now)
+        return self._publish(ev, now)
+
+    def _margins(self, now: float) -> Evaluation | None:
+        p = self.params
+        tab = self.table
+        v = self._speed.value
+        kappa = self._curv.value
+        roll = self._roll.value
+        w = self._in["yaw_rate"].value
+        straight = abs(kappa) < p.straight_curvature_per_m
+        k_eff = 0.0 if straight else kappa
+        look = tab.lookup(k_eff)
+        if not math.isfinite(look.lateral_accel_mps2):
+            return None
+        side = look.direction if not straight else (1 if roll >= 0 else -1)
+        a_lat = v * v * kappa  # signed, + = left (centripetal)
+        a_lift = look.lateral_accel_mps2
+        a_ratio = abs(a_lat) / a_lift if a_lift > 0 else INF
+        if straight:
+            v_lift = INF
+            speed_ratio = 0.0
+            radius = INF
+            roll_lift = side * abs(look.roll_rad)
+        else:
+            v_lift = look.speed_mps
+            speed_ratio = v / v_lift if v_lift > 0 else INF
+            radius = 1.0 / kappa
+            roll_lift = look.roll_rad
+        roll_ratio = (side * roll) / abs(roll_lift) if roll_lift else math.nan
+        expected = tab.expected_roll_rad(k_eff, v * v * abs(kappa)) if not straight else 0.0
+        excess = side * (roll - expected) if math.isfinite(expected) else math.nan
+        ttl = self._time_to_liftoff(v, kappa)
+
+        # Levels from the margins.
+        lvl, reason = self._margin_level(speed_ratio, roll_ratio, ttl)
+        # Measured roll well above the model: trailer heavier or higher than configured.
+        flagged = False
+        if (math.isfinite(excess) and a_ratio >= p.roll_excess_min_accel_ratio
+                and excess > max(p.roll_excess_rad, p.roll_excess_fraction * abs(expected))):
+            if not math.isfinite(self._excess_since):
+                self._excess_since = now
+            flagged = now - self._excess_since >= p.roll_excess_hold_s
+        else:
+            self._excess_since = INF
+        if flagged:
+            raised = Level(min(max(lvl + 1, Level.ADVISORY), Level.CRITICAL))
+            note = (f"measured roll {math.degrees(side * roll):.2f} deg exceeds the model's "
+                    f"{math.degrees(side * expected):.2f} deg by {math.degrees(excess):.2f} deg:"
+                    " trailer heavier or higher than configured")
+            reason = note if lvl == Level.OK else f"{reason}; {note}"
+            lvl = raised
+        margin = v_lift - v if math.isfinite(v_lift) else INF
+        core = (v, kappa, roll, speed_ratio, roll_ratio, a_ratio, expected, excess, ttl, margin)
+        if any(math.isnan(x) for x in core):
+            return None  # never a NaN margin marked valid
+        return Evaluation(
+            stamp_s=now, valid=True, level=lvl, reason=reason, speed_mps=v,
+            yaw_rate_rps=w, curvature_per_m=kappa, path_radius_m=radius,
+            turn_direction=0 if straight else side, liftoff_speed_mps=v_lift,
+            speed_margin_mps=margin, speed_ratio=speed_ratio, lateral_accel_mps2=a_lat,
+            liftoff_lateral_accel_mps2=a_lift, lateral_accel_ratio=a_ratio, roll_rad=roll,
+            liftoff_roll_rad=roll_lift, roll_ratio=roll_ratio, expected_roll_rad=expected,
+            roll_excess_rad=excess, time_to_liftoff_s=ttl,
+        )
+
+    def _margin_level(self, speed_ratio: float, roll_ratio: float, ttl: float
+                      ) -> tuple[Level, str]:
+        """Raw level from the thresholds, with hysteresis against the current level."""
+        p = self.params
+        cur = self._level if self._level != Level.UNAVAILABLE else Level.OK
+        best = Level.OK
+        why = "margins OK"
+        names = {Level.ADVISORY: "advisory", Level.WARNING: "warning",
+                 Level.CRITICAL: "critical"}
+        for lvl in (Level.CRITICAL, Level.WARNING, Level.ADVISORY):
+            nm = names[lvl]
+            # Hysteresis: to stay at (or above) the current level, a smaller value suffices.
+            h = p.hysteresis_ratio if lvl <= cur else 0.0
+            ht = p.hysteresis_ttl_s if lvl <= cur else 0.0
+            s_thr = getattr(p, f"{nm}_speed_ratio") - h
+            r_thr = getattr(p, f"{nm}_roll_ratio") - h
+            t_thr = getattr(p, f"{nm}_ttl_s") + ht
+            hits = []
+            if speed_ratio >= s_thr:
+                hits.append(f"speed {speed_ratio:.0%} of liftoff speed")
+            if math.isfinite(roll_ratio) and roll_ratio >= r_thr:
+                hits.append(f"roll {roll_ratio:.0%} of liftoff roll")
+            if ttl <= t_thr and speed_ratio >= p.ttl_min_speed_ratio:
+                hits.append(f"liftoff predicted in {ttl:.1f} s")
+            if hits:
+                best, why = lvl, "; ".join(hits)
+                break
+        return best, why
+
+    def _time_to_liftoff(self, v: float, kappa: float) -> float:
+        """Time until speed meets the liftoff speed, extrapolating speed and curvature trends."""
+        p = self.params
+        tab = self.table
+        side = 1 if kappa >= 0 else -1
+        vr = self._speed.rate
+        k = abs(kappa)
+        kr = side * self._curv.rate
+        a_lift = tab.lookup(side * max(k, 1e-12)).lateral_accel_mps2
+        if not math.isfinite(a_lift):
+            return INF
+        if v * v * k >= a_lift:
+            return 0.0
+        if 2 * v * vr * k + v * v * kr <= 0:
+            return INF  # not approaching
+
+        def excess(tau: float, a_l: float) -> float:
+            vv = max(v + vr * tau, 0.0)
+            kk = min(max(k + kr * tau, 0.0), tab.max_curvature_per_m)
+            return vv * vv * kk - a_l
+
+        horizon = p.ttl_horizon_s
+        steps = 20
+        for _refine in range(2):
+            prev_t, prev_e = 0.0, excess(0.0, a_lift)
+            hit = None
+            for i in range(1, steps + 1):
+                t = horizon * i / steps
+                e = excess(t, a_lift)
+                if e >= 0:
+                    hit = (prev_t, prev_e, t, e)
+                    break
+                prev_t, prev_e = t, e
+            if hit is None:
+                return INF
+            lo, elo, hi, ehi = hit
+            for _ in range(30):
+                mid = 0.5 * (lo + hi)
+                em = excess(mid, a_lift)
+                if em >= 0:
+                    hi = mid
+                else:
+                    lo = mid
+                if hi - lo < 1e-3:
+                    break
+            kk = min(max(k + kr * hi, 1e-12), tab.max_curvature_per_m)
+            a_new = tab.lookup(side * kk).lateral_accel_mps2
+            if not math.isfinite(a_new) or abs(a_new - a_lift) < 1e-9 * a_lift:
+                return hi
+            a_lift = a_new
+        return hi
+
+    def _publish(self, ev: Evaluation, now: float) -> Evaluation:
+        """Apply the hold time when stepping down; record level changes."""
+        p = self.params
+        target = ev.level
+        cur = self._level
+        if target == Level.UNAVAILABLE or cur == Level.UNAVAILABLE or target > cur:
+            new = target
+            self._below_since = INF
+        elif target < cur:
+            if not math.isfinite(self._below_since):
+                self._below_since = now
+            if now - self._below_since >= p.hold_time_s:
+                new = target
+                self._below_since = INF
+            else:
+                new = cur
+                ev = replace(ev, reason=f"holding {cur.name} ({ev.reason})")
+        else:
+            new = cur
+            self._below_since = INF
+        changed = new != cur
+        if changed:
+            self._level = new
+            self._level_since = now
+        if new == Level.UNAVAILABLE:
+            self.stats.unavailable += 1
+        ev = replace(ev, level=new, level_changed=changed)
+        self._last = ev
+        return ev
