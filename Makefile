@@ -10,6 +10,7 @@ STAMP := $(VENV)/.installed.stamp
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 200) + 10 )))
 export ROS_LOG_DIR ?= $(CURDIR)/out/ros_log
+export AMENT_PREFIX_PATH := $(abspath $(VENV))
 # Never let a caller's ROS bootstrap variables leak into our venv's interpreters.
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
@@ -19,7 +20,9 @@ all: test
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt msg_schemas/pyproject.toml msg_schemas/CMakeLists.txt $(wildcard msg_schemas/msg/*.msg)
+$(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requirements/build.txt \
+		msg_schemas/pyproject.toml msg_schemas/CMakeLists.txt msg_schemas/package.xml \
+		msg_schemas/cmake/ros_prefixes.py $(wildcard msg_schemas/msg/*.msg) $(wildcard msg_schemas/ros2_run/*)
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (the ROS 2 Jazzy wheels need CPython 3.11)"; exit 2; }
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade "pip==26.3" "setuptools==80.9.0" "wheel==0.45.1"
