@@ -92,6 +92,17 @@ def residuals(trailer: Trailer, psi: Array, accel: Array, kappa: Array, side: Ar
     Residuals
         ``roll`` = (3.20) / (5.16), ``lift`` = (3.19) / (5.15) without the inner-wheel term.
     """
+    w2 = accel * kappa  # omega**2, eq. (3.22)
+    lateral = accel * np.sqrt(1.0 - (kappa * 0.5 * trailer.kingpin_to_roll_centre_m) ** 2)
+    return residuals_w(trailer, psi, w2, lateral, side)
+
+
+def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: Array
+                ) -> Residuals:
+    """(3.19) and (3.20) with ``omega**2 = w2`` and ``omega**2 sqrt(R**2 - (L/2)**2) = lateral``.
+
+    The two path quantities enter linearly; :func:`residuals` ties them to ``(a, kappa)``.
+    """
     tr = trailer
     L = tr.kingpin_to_roll_centre_m
     T = tr.track_width_m
@@ -103,9 +114,7 @@ def residuals(trailer: Trailer, psi: Array, accel: Array, kappa: Array, side: Ar
     m_u = tr.undercarriage_mass_kg
     n = tr.roll_axis
 
-    w2 = accel * kappa  # omega**2, eq. (3.22)
     half_chord = 0.5 * L
-    lateral = accel * np.sqrt(1.0 - (kappa * half_chord) ** 2)  # omega**2 * sqrt(R^2-(L/2)^2)
 
     theta = side * psi  # rotation angle about the A-P axis
     cos = np.cos(theta)

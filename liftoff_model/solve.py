@@ -21,6 +21,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .equations import Residuals, cargo_angles, inner_wheel_load_n, residuals
+from .reduced import ReducedModel, reduce_model
 from .trailer import Trailer
 
 Array = Any
@@ -109,7 +110,12 @@ def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
     lo, hi = -math.radians(30.0), math.radians(30.0)
     if f(lo) * f(hi) > 0:
         raise ValueError("no static equilibrium: roll stiffness too low for this load")
-    return float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+    psi0 = float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
+    # Stable only if rolling further increases the restoring moment (side * slope < 0).
+    slope = np.imag(residuals(trailer, psi0 + 1j * _H, 0.0, 0.0, side).roll) / _H
+    if not side * slope < 0:
+        raise ValueError("static equilibrium unstable: roll stiffness too low for this load")
+    return psi0
 
 
 # --------------------------------------------------------------------------------------
@@ -235,6 +241,53 @@ def _newton_liftoff(
     return psi, done, iters
 
 
+def _newton_liftoff_reduced(
+    model: ReducedModel, kappa: np.ndarray, psi_start: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on the exact reduced form of (3.19) with (3.20) eliminated (fixed cargo)."""
+    side = model.side
+    theta = side * psi_start.astype(float)
+    w2, lat = model.path(1.0, kappa)  # per unit lateral acceleration
+    done = np.zeros(theta.shape, dtype=bool)
+    iters = np.zeros(theta.shape, dtype=np.int32)
+    tol = 8 * np.finfo(float).eps
+    for _ in range(_MAX_NEWTON):
+        act = ~done
+        if not act.any():
+            break
+        th = theta[act]
+        P = model.parts(th)
+        D = model.parts(th, derivative=True)
+        wa, la = w2[act], lat[act]
+        r0, r1 = P[0, 0], P[0, 1] * wa + P[0, 2] * la
+        l0, l1 = P[1, 0], P[1, 1] * wa + P[1, 2] * la
+        dr0, dr1 = D[0, 0], D[0, 1] * wa + D[0, 2] * la
+        dl0, dl1 = D[1, 0], D[1, 1] * wa + D[1, 2] * la
+        f = l0 * r1 - r0 * l1
+        df = dl0 * r1 + l0 * dr1 - dr0 * l1 - r0 * dl1
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = f / df
+        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
+        theta[act] = th - step
+        iters[act] += 1
+        idx = np.flatnonzero(act)
+        done[idx[np.abs(step) <= tol * np.maximum(1.0, np.abs(th))]] = True
+    return side * theta, done, iters
+
+
+def _reduced_accel(model: ReducedModel, psi: np.ndarray, kappa: np.ndarray) -> np.ndarray:
+    """Lateral acceleration solving (3.20) at roll ``psi``, from the reduced form."""
+    P = model.parts(model.side * psi)
+    w2, lat = model.path(1.0, kappa)
+    return -P[0, 0] / (P[0, 1] * w2 + P[0, 2] * lat)
+
+
+def _residual_scale(trailer: Trailer) -> float:
+    """Size of the terms of (3.19)-(3.20) (N m^2), for convergence checks."""
+    return (trailer.total_weight_n * trailer.kingpin_to_roll_centre_m * trailer.track_width_m
+            + trailer.roll_stiffness_nm_per_rad * trailer.kingpin_to_roll_centre_m)
+
+
 def solve_liftoff(
     trailer: Trailer,
     *,
@@ -287,7 +340,9 @@ def solve_liftoff(
         status[valid] = st0
     elif valid.any():
         start = np.full(int(valid.sum()), psi_straight if st0 == Status.CONVERGED else 0.0)
-        if st0 == Status.CONVERGED:
+        if st0 == Status.CONVERGED and not trailer.hung_cargos:
+            p, ok, it = _newton_liftoff_reduced(reduce_model(trailer, side), k[valid], start)
+        elif st0 == Status.CONVERGED:
             p, ok, it = _newton_liftoff(trailer, k[valid], side, start)
         else:
             p, ok, it = start, np.zeros(start.shape, dtype=bool), np.zeros(start.shape, np.int32)
@@ -307,17 +362,20 @@ def solve_liftoff(
     swing = np.full((n_cargo, n), np.nan)
     azimuth = np.full((n_cargo, n), np.nan)
     if conv.any():
-        a, res = _accel_on_branch(trailer, psi[conv], k[conv], side)
+        if trailer.hung_cargos:
+            a, _ = _accel_on_branch(trailer, psi[conv], k[conv], side)
+        else:
+            a = _reduced_accel(reduce_model(trailer, side), psi[conv], k[conv])
         accel[conv] = np.real(a)
-        if n_cargo:
-            res = residuals(trailer, psi[conv], accel[conv], k[conv], side)
-            for j, e in enumerate(res.cargo.direction):
-                sw, az = cargo_angles(trailer, psi[conv], side, e)
-                swing[j, conv] = sw
-                azimuth[j, conv] = az
-        # Physical branch: positive lateral acceleration.
-        bad = np.flatnonzero(conv)[~(accel[conv] > 0)]
-        status[bad] = Status.NOT_CONVERGED
+        # Check the solution on the full equations, never on the reduced form alone.
+        res = residuals(trailer, psi[conv], accel[conv], k[conv], side)
+        for j, e in enumerate(res.cargo.direction):
+            sw, az = cargo_angles(trailer, psi[conv], side, e)
+            swing[j, conv] = sw
+            azimuth[j, conv] = az
+        tol = 1e-9 * _residual_scale(trailer)
+        good = (accel[conv] > 0) & (np.abs(res.roll) <= tol) & (np.abs(res.lift) <= tol)
+        status[np.flatnonzero(conv)[~good]] = Status.NOT_CONVERGED
         conv = status == Status.CONVERGED
     with np.errstate(divide="ignore", invalid="ignore"):
         speed = np.where(k > 0, np.sqrt(accel / np.where(k > 0, k, 1.0)), np.inf)
@@ -417,12 +475,22 @@ def solve_steady(
         psi = np.broadcast_to(np.asarray(roll_guess_rad, float), shape).reshape(-1).copy()
     done = np.zeros(a.shape, dtype=bool)
     tol = 8 * np.finfo(float).eps
+    model = None if trailer.hung_cargos else reduce_model(trailer, side)
     for _ in range(_MAX_NEWTON):
         act = ~done
         if not act.any():
             break
-        r = residuals(trailer, psi[act] + 1j * _H, a[act], k[act], side).roll
-        step = np.real(r) / (np.imag(r) / _H)
+        if model is None:
+            r = residuals(trailer, psi[act] + 1j * _H, a[act], k[act], side).roll
+            step = np.real(r) / (np.imag(r) / _H)
+        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl)
+            th = side * psi[act]
+            w2, lat = model.path(a[act], k[act])
+            P, D = model.parts(th), model.parts(th, derivative=True)
+            f = P[0, 0] + P[0, 1] * w2 + P[0, 2] * lat
+            df = D[0, 0] + D[0, 1] * w2 + D[0, 2] * lat
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = side * f / df
         step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
         psi[act] -= step
         idx = np.flatnonzero(act)

@@ -122,7 +122,7 @@ def test_static_inner_wheel_load_is_the_axle_share(loaded):
     expected = 0.5 * loaded.box_weight_n * loaded.cg_long_m / loaded.kingpin_to_roll_centre_m \
         + 0.5 * loaded.undercarriage_weight_n
     assert_allclose(st0.inner_wheel_load_n, expected, rtol=1e-12)
-    assert_allclose(st0.roll_rad, 0.0, atol=1e-15)
+    assert_allclose(st0.roll_rad, 0.0, atol=1e-12)  # rounding of the reduced form
 
 
 def test_steady_state_reaches_liftoff_continuously(loaded):
@@ -318,3 +318,23 @@ def test_solver_converges_over_a_wide_family(k0_scale, h, weight_scale, radius, 
     res = residuals(tr, p.roll_rad, p.lateral_accel_mps2, 1 / radius, 1 if side == "left" else -1)
     load = inner_wheel_load_n(tr, res.lift, 1 if side == "left" else -1)
     assert abs(load) < 1e-6 * tr.total_weight_n
+
+
+@given(psi=st.floats(-0.6, 0.6), accel=st.floats(0.0, 12.0), radius=st.floats(6.2, 1e5),
+       side=st.sampled_from([1, -1]), t=st.floats(-0.4, 0.4))
+def test_trigonometric_reduction_is_exact(psi, accel, radius, side, t):
+    """liftoff_model.reduced: the fitted polynomials reproduce (3.19)-(3.20) to rounding."""
+    from liftoff_model.reduced import reduce_model
+
+    tr = replace(load_trailer("thesis-loaded"), cg_lat_m=t,
+                 box_inertia_kgm2=((34789.0, 120.0, -800.0), (120.0, 547120.0, 300.0),
+                                   (-800.0, 300.0, 547120.0)))
+    model = reduce_model(tr, side)
+    w2, lat = model.path(accel, 1 / radius)
+    parts = model.parts(side * psi)
+    direct = residuals(tr, psi, accel, 1 / radius, side)
+    scale = 1e-12 * (tr.total_weight_n * tr.kingpin_to_roll_centre_m * tr.track_width_m
+                     + tr.roll_stiffness_nm_per_rad * tr.kingpin_to_roll_centre_m)
+    for e, value in enumerate((direct.roll, direct.lift)):
+        reduced = parts[e, 0] + parts[e, 1] * w2 + parts[e, 2] * lat
+        assert abs(reduced - value) <= scale

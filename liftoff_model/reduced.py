@@ -1,0 +1,95 @@
+"""Exact reduction of (3.19)-(3.20) to trigonometric polynomials in the roll angle.
+
+For a cargo box with fixed cargo, every term of (3.19) and (3.20) in [Li2001] is a polynomial
+of degree two in ``cos(theta)``, ``sin(theta)`` (``r_AC = R_(U-u)^T r_AC^0`` is linear in
+them, eq. (3.32), and each term is at most bilinear in ``r_AC`` or ``R_(U-u)``, eq. (3.26)),
+plus the spring term ``k0 theta`` of (3.24); and it is linear in the two path quantities
+``omega**2`` and ``omega**2 sqrt(R**2 - (L/2)**2)``.  So for each turn direction
+
+    residual = P0(theta) + omega**2 Pw(theta) + omega**2 sqrt(R**2 - (L/2)**2) Pl(theta)
+
+with each ``P`` a combination of ``1, cos, sin, cos 2theta, sin 2theta, theta``.  The
+coefficients are obtained once per trailer by sampling :func:`residuals_w` on a uniform
+grid of ``theta`` (where this basis is orthogonal up to the linear term) and solving the
+least-squares system, which is exact up to rounding because the basis is complete; the fit
+error is checked.  Newton's method on the reduced form then costs a few array operations.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .equations import residuals_w
+from .trailer import Trailer
+
+Array = Any
+_N_SAMPLES = 24
+_FIT_TOL = 1e-11
+
+
+def _basis(theta: Array) -> tuple[Array, ...]:
+    return (np.ones_like(theta), np.cos(theta), np.sin(theta), np.cos(2 * theta),
+            np.sin(2 * theta), theta)
+
+
+def _dbasis(theta: Array) -> tuple[Array, ...]:
+    return (np.zeros_like(theta), -np.sin(theta), np.cos(theta), -2 * np.sin(2 * theta),
+            2 * np.cos(2 * theta), np.ones_like(theta))
+
+
+@dataclass(frozen=True)
+class ReducedModel:
+    """Coefficients of the reduced roll and liftoff equations for one turn direction.
+
+    ``coef[e, part, k]``: equation ``e`` (0 = roll (3.20), 1 = lift (3.19)), ``part`` (0 =
+    static, 1 = per ``omega**2``, 2 = per lateral term), basis function ``k``.
+    """
+
+    side: int
+    coef: np.ndarray
+    half_chord_m: float
+
+    def parts(self, theta: Array, derivative: bool = False) -> np.ndarray:
+        """Values (or theta-derivatives) of the six polynomials, shape (2, 3, ...)."""
+        b = _dbasis(theta) if derivative else _basis(theta)
+        return np.einsum("epk,k...->ep...", self.coef, np.asarray(b))
+
+    def path(self, accel: Array, kappa: Array) -> tuple[Array, Array]:
+        """``(omega**2, omega**2 sqrt(R^2 - (L/2)^2))`` from lateral accel and curvature."""
+        return accel * kappa, accel * np.sqrt(1.0 - (kappa * self.half_chord_m) ** 2)
+
+
+@functools.lru_cache(maxsize=64)
+def reduce_model(trailer: Trailer, side: int) -> ReducedModel:
+    """Fit the exact trigonometric-polynomial form of (3.19)-(3.20) for ``side`` (+1/-1).
+
+    Raises
+    ------
+    ValueError
+        If the trailer has hung cargo (not polynomial) or the fit is not exact.
+    """
+    if trailer.hung_cargos:
+        raise ValueError("the reduction holds for fixed cargo only")
+    theta = np.linspace(-np.pi, np.pi, _N_SAMPLES, endpoint=False)
+    design = np.stack(_basis(theta), axis=1)
+    coef = np.empty((2, 3, 6))
+    for part, (w2, lat) in enumerate(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))):
+        res = residuals_w(trailer, side * theta, w2, lat, side)
+        if part:
+            base = residuals_w(trailer, side * theta, 0.0, 0.0, side)
+            values = (res.roll - base.roll, res.lift - base.lift)
+        else:
+            values = (res.roll, res.lift)
+        for e, y in enumerate(values):
+            y = np.broadcast_to(y, theta.shape)
+            c, *_ = np.linalg.lstsq(design, y, rcond=None)
+            err = np.max(np.abs(design @ c - y))
+            scale = max(np.max(np.abs(y)), 1.0)
+            if err > _FIT_TOL * scale:
+                raise ValueError(f"trigonometric reduction not exact (error {err / scale:.1e})")
+            coef[e, part] = c
+    return ReducedModel(side, coef, 0.5 * trailer.kingpin_to_roll_centre_m)
