@@ -32,7 +32,9 @@ $(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requireme
 	touch $(STAMP)
 
 demo: venv
-	$(BIN)/liftoff-demo
+	mkdir -p out
+	$(BIN)/liftoff-table --log-radii 15:2000:12 --plot out/liftoff-table.png
+	@echo "plot: out/liftoff-table.png"
 
 lint: venv
 	$(BIN)/ruff check .
@@ -47,7 +49,7 @@ pytest: venv
 test: lint typecheck pytest
 
 bench: venv
-	$(BIN)/python -m benchmarks
+	$(BIN)/python -m benchmarks.bench_model
 
 bags: venv
 	$(BIN)/liftoff-make-bags bags/

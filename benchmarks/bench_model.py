@@ -90,9 +90,11 @@ def main() -> None:
     print(f"  fsolve per radius     {res['fsolve_loop_s'] * 1e3:9.1f} ms  (warm-started loop)")
     print(f"  speed-up              {res['speedup']:9.0f} x   (target >= 200 x)")
     print(f"  agreement             {res['max_rel_speed_difference']:.1e} (max rel. speed diff)")
-    print(f"default node table build {res['default_table_build_ms']:.1f} ms best, "
-          f"{res['default_table_build_median_ms']:.1f} ms median (target < 100 ms); "
-          f"hung-cargo preset {res['hung_cargo_table_build_ms']:.1f} ms")
+    print(
+        f"default node table build {res['default_table_build_ms']:.1f} ms best, "
+        f"{res['default_table_build_median_ms']:.1f} ms median (target < 100 ms); "
+        f"hung-cargo preset {res['hung_cargo_table_build_ms']:.1f} ms"
+    )
 
 
 if __name__ == "__main__":

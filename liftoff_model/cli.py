@@ -6,7 +6,6 @@ import argparse
 import csv
 import io
 import json
-import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,25 +48,58 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--trailer", default=DEFAULT_PRESET, metavar="PRESET_OR_FILE",
-                   help=f"preset name or TOML config file (default {DEFAULT_PRESET})")
-    p.add_argument("--set", dest="overrides", action="append", default=[],
-                   metavar="NAME=VALUE", help="override one trailer value (repeatable)")
-    p.add_argument("--radius", action="append", type=float, default=[], metavar="R",
-                   help="path radius in metres (repeatable); default: the lookup grid")
-    p.add_argument("--log-radii", metavar="RMIN:RMAX:N",
-                   help="log-spaced radii instead of the lookup grid")
-    p.add_argument("--min-radius", type=float, default=DEFAULT_MIN_RADIUS_M, metavar="M",
-                   help=f"smallest radius of the lookup grid (default {DEFAULT_MIN_RADIUS_M:g})")
-    p.add_argument("--intervals", type=int, default=DEFAULT_INTERVALS, metavar="N",
-                   help=f"curvature intervals of the lookup grid (default {DEFAULT_INTERVALS})")
+    p.add_argument(
+        "--trailer",
+        default=DEFAULT_PRESET,
+        metavar="PRESET_OR_FILE",
+        help=f"preset name or TOML config file (default {DEFAULT_PRESET})",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one trailer value (repeatable)",
+    )
+    p.add_argument(
+        "--radius",
+        action="append",
+        type=float,
+        default=[],
+        metavar="R",
+        help="path radius in metres (repeatable); default: the lookup grid",
+    )
+    p.add_argument(
+        "--log-radii", metavar="RMIN:RMAX:N", help="log-spaced radii instead of the lookup grid"
+    )
+    p.add_argument(
+        "--min-radius",
+        type=float,
+        default=DEFAULT_MIN_RADIUS_M,
+        metavar="M",
+        help=f"smallest radius of the lookup grid (default {DEFAULT_MIN_RADIUS_M:g})",
+    )
+    p.add_argument(
+        "--intervals",
+        type=int,
+        default=DEFAULT_INTERVALS,
+        metavar="N",
+        help=f"curvature intervals of the lookup grid (default {DEFAULT_INTERVALS})",
+    )
     p.add_argument("--direction", choices=("left", "right", "both"), default="both")
     p.add_argument("--format", choices=("text", "csv", "json"), default="text")
     p.add_argument("-o", "--output", metavar="FILE", help="write to FILE instead of stdout")
-    p.add_argument("--plot", metavar="FILE.png",
-                   help="plot liftoff speed and roll against radius (needs matplotlib)")
-    p.add_argument("--version", action="version",
-                   version=f"liftoff-table {__version__} (model {MODEL_VERSION})")
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="plot liftoff speed and roll against radius (needs matplotlib)",
+    )
+    p.add_argument(
+        "--version",
+        action="version",
+        version=f"liftoff-table {__version__} (model {MODEL_VERSION})",
+    )
     return p
 
 
@@ -94,8 +126,10 @@ def _radii(args: argparse.Namespace, trailer: Trailer) -> np.ndarray | None:
         return None
     bad = r[~(r >= trailer.min_radius_m)] if r.size else r
     if bad.size:
-        raise ConfigError(f"radius {bad[0]:g} m: must be at least L/2 = "
-                          f"{trailer.min_radius_m:.3f} m (and finite, positive)")
+        raise ConfigError(
+            f"radius {bad[0]:g} m: must be at least L/2 = "
+            f"{trailer.min_radius_m:.3f} m (and finite, positive)"
+        )
     return r
 
 
@@ -104,8 +138,10 @@ def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
     out.write(f"# liftoff-table {__version__}, model {MODEL_VERSION}; trailer: {trailer.name}\n")
     out.write("# outward roll of the cargo box about the A-P axis; lateral accel of the axle\n")
     cargo = any("cargos" in r for r in rows)
-    head = f"{'radius_m':>10} {'dir':>5} {'v_m/s':>9} {'v_km/h':>8} {'roll_deg':>9} " \
-           f"{'a_g':>7} {'status':>10}"
+    head = (
+        f"{'radius_m':>10} {'dir':>5} {'v_m/s':>9} {'v_km/h':>8} {'roll_deg':>9} "
+        f"{'a_g':>7} {'status':>10}"
+    )
     if cargo:
         head += "  cargo swing/azimuth deg"
     out.write(head + "\n")
@@ -116,10 +152,12 @@ def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
     for r in rows:
         radius = "straight" if r["radius_m"] is None else format(r["radius_m"], ".2f")
         speed = r["liftoff_speed_mps"]
-        line = (f"{radius:>10} {r['direction']:>5} {f(speed, '9.3f'):>9} "
-                f"{f(r['liftoff_speed_kmh'], '8.1f'):>8} "
-                f"{f(r['liftoff_roll_deg'], '9.4f'):>9} {f(r['lateral_accel_g'], '7.4f'):>7} "
-                f"{r['status']:>10}")
+        line = (
+            f"{radius:>10} {r['direction']:>5} {f(speed, '9.3f'):>9} "
+            f"{f(r['liftoff_speed_kmh'], '8.1f'):>8} "
+            f"{f(r['liftoff_roll_deg'], '9.4f'):>9} {f(r['lateral_accel_g'], '7.4f'):>7} "
+            f"{r['status']:>10}"
+        )
         for c in r.get("cargos", []):
             line += f"  {f(c['swing_deg'], '.3f')}/{f(c['azimuth_deg'], '.3f')}"
         out.write(line + "\n")
@@ -129,9 +167,18 @@ def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
 def _csv(rows: list[dict[str, Any]]) -> str:
     out = io.StringIO()
     n_cargo = max((len(r.get("cargos", [])) for r in rows), default=0)
-    fields = ["radius_m", "curvature_per_m", "direction", "liftoff_speed_mps",
-              "liftoff_speed_kmh", "liftoff_roll_deg", "lateral_accel_mps2", "lateral_accel_g",
-              "converged", "status"]
+    fields = [
+        "radius_m",
+        "curvature_per_m",
+        "direction",
+        "liftoff_speed_mps",
+        "liftoff_speed_kmh",
+        "liftoff_roll_deg",
+        "lateral_accel_mps2",
+        "lateral_accel_g",
+        "converged",
+        "status",
+    ]
     for j in range(n_cargo):
         fields += [f"cargo{j + 1}_swing_deg", f"cargo{j + 1}_azimuth_deg"]
     w = csv.writer(out, lineterminator="\n")
@@ -144,8 +191,10 @@ def _csv(rows: list[dict[str, Any]]) -> str:
                 v = "inf" if k in ("radius_m", "liftoff_speed_mps", "liftoff_speed_kmh") else ""
             vals.append(repr(v) if isinstance(v, float) else v)
         for c in r.get("cargos", []):
-            vals += ["" if c["swing_deg"] is None else repr(c["swing_deg"]),
-                     "" if c["azimuth_deg"] is None else repr(c["azimuth_deg"])]
+            vals += [
+                "" if c["swing_deg"] is None else repr(c["swing_deg"]),
+                "" if c["azimuth_deg"] is None else repr(c["azimuth_deg"]),
+            ]
         w.writerow(vals)
     return out.getvalue()
 
@@ -160,8 +209,11 @@ def _plot(path: str, rows: list[dict[str, Any]], trailer: Trailer) -> None:
         raise ConfigError("--plot needs matplotlib (pip install matplotlib)") from None
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
     for direction, style in (("left", "-"), ("right", "--")):
-        sel = [r for r in rows if r["direction"] == direction and r["radius_m"] is not None
-               and r["converged"]]
+        sel = [
+            r
+            for r in rows
+            if r["direction"] == direction and r["radius_m"] is not None and r["converged"]
+        ]
         if not sel:
             continue
         rad = [r["radius_m"] for r in sel]
@@ -199,9 +251,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             rows = []
             for d in directions:
                 rows.extend(solution_rows(solve_liftoff(trailer, radius_m=radii, direction=d)))
-            doc = {"format": TABLE_FORMAT, "model_version": MODEL_VERSION,
-                   "generator": f"liftoff_model {__version__}",
-                   "trailer": trailer_to_dict(trailer), "units": UNITS, "rows": rows}
+            doc = {
+                "format": TABLE_FORMAT,
+                "model_version": MODEL_VERSION,
+                "generator": f"liftoff_model {__version__}",
+                "trailer": trailer_to_dict(trailer),
+                "units": UNITS,
+                "rows": rows,
+            }
         if args.format == "json":
             text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
         elif args.format == "csv":
@@ -213,8 +270,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 sweep = np.geomspace(max(args.min_radius, 1.01 * trailer.min_radius_m), 5000, 200)
                 rows_plot = []
                 for d in directions:
-                    rows_plot.extend(solution_rows(solve_liftoff(trailer, radius_m=sweep,
-                                                                 direction=d)))
+                    rows_plot.extend(
+                        solution_rows(solve_liftoff(trailer, radius_m=sweep, direction=d))
+                    )
                 _plot(args.plot, rows_plot, trailer)
             else:
                 _plot(args.plot, rows, trailer)

@@ -60,54 +60,200 @@ class FieldSpec:
         return f"{lo}{self.low:g}, {self.high:g}] {self.unit}"
 
 
-def _f(name: str, symbol: str, unit: str, low: float, high: float, meaning: str,
-       aliases: tuple[str, ...] = (), allow_low: bool = True, weight: bool = False) -> FieldSpec:
+def _f(
+    name: str,
+    symbol: str,
+    unit: str,
+    low: float,
+    high: float,
+    meaning: str,
+    aliases: tuple[str, ...] = (),
+    allow_low: bool = True,
+    weight: bool = False,
+) -> FieldSpec:
     return FieldSpec(name, symbol, unit, low, high, meaning, aliases, allow_low, weight)
 
 
 #: Trailer fields: descriptive name, thesis symbol, SI unit, allowed range, meaning.
 TRAILER_FIELDS: tuple[FieldSpec, ...] = (
-    _f("kingpin_to_roll_centre", "L", "m", 1.0, 25.0,
-       "distance from the fifth wheel A to the rear roll centre P"),
-    _f("cg_long", "a", "m", 0.0, 25.0,
-       "distance from the fifth wheel back to the cargo-box centre of gravity"),
+    _f(
+        "kingpin_to_roll_centre",
+        "L",
+        "m",
+        1.0,
+        25.0,
+        "distance from the fifth wheel A to the rear roll centre P",
+    ),
+    _f(
+        "cg_long",
+        "a",
+        "m",
+        0.0,
+        25.0,
+        "distance from the fifth wheel back to the cargo-box centre of gravity",
+    ),
     _f("track_width", "T", "m", 0.5, 4.0, "trailer axle track width", allow_low=False),
-    _f("cg_lat", "t", "m", -1.5, 1.5,
-       "lateral position of the cargo-box centre of gravity (+ = left)"),
-    _f("fifth_wheel_over_roll_centre", "d", "m", -1.0, 3.0,
-       "height of the fifth wheel over the rear roll centre"),
-    _f("roll_centre_over_undercarriage_cg", "p", "m", -1.0, 2.0,
-       "height of the roll centre over the undercarriage centre of gravity"),
-    _f("cg_height", "h", "m", -1.0, 5.0,
-       "height of the cargo-box centre of gravity over the fifth wheel"),
-    _f("roll_centre_height", "q", "m", 0.0, 3.0, "height of the roll centre over the ground",
-       allow_low=False),
-    _f("roll_stiffness", "k0", "N*m/rad", 1.0e4, 1.0e8, "trailer axle roll stiffness",
-       aliases=("k",)),
-    _f("box_weight", "W_C", "N", 0.0, 2.0e6,
-       "cargo-box weight including fixed cargo", allow_low=False, weight=True),
-    _f("undercarriage_weight", "W_U", "N", 0.0, 5.0e5, "undercarriage weight",
-       aliases=("W_Q",), allow_low=False, weight=True),
-    _f("box_roll_inertia", "I_C11", "kg*m^2", 0.0, 1.0e8,
-       "cargo-box roll moment of inertia about its centre of gravity", allow_low=False),
-    _f("box_pitch_inertia", "I_C22", "kg*m^2", 0.0, 1.0e9,
-       "cargo-box pitch moment of inertia", allow_low=False),
-    _f("box_yaw_inertia", "I_C33", "kg*m^2", 0.0, 1.0e9,
-       "cargo-box yaw moment of inertia", allow_low=False),
-    _f("box_inertia_12", "I_C12", "kg*m^2", -1.0e8, 1.0e8, "cargo-box product of inertia 12",
-       aliases=("I_C21",)),
-    _f("box_inertia_13", "I_C13", "kg*m^2", -1.0e8, 1.0e8, "cargo-box product of inertia 13",
-       aliases=("I_C31",)),
-    _f("box_inertia_23", "I_C23", "kg*m^2", -1.0e8, 1.0e8, "cargo-box product of inertia 23",
-       aliases=("I_C32",)),
-    _f("undercarriage_roll_inertia", "I_Q11", "kg*m^2", 0.0, 1.0e7,
-       "undercarriage roll moment of inertia", allow_low=False),
-    _f("undercarriage_pitch_inertia", "I_Q22", "kg*m^2", 0.0, 1.0e7,
-       "undercarriage pitch moment of inertia", allow_low=False),
-    _f("undercarriage_yaw_inertia", "I_Q33", "kg*m^2", 0.0, 1.0e7,
-       "undercarriage yaw moment of inertia", allow_low=False),
-    _f("undercarriage_inertia_13", "I_Q13", "kg*m^2", -1.0e7, 1.0e7,
-       "undercarriage product of inertia 13", aliases=("I_Q31",)),
+    _f(
+        "cg_lat",
+        "t",
+        "m",
+        -1.5,
+        1.5,
+        "lateral position of the cargo-box centre of gravity (+ = left)",
+    ),
+    _f(
+        "fifth_wheel_over_roll_centre",
+        "d",
+        "m",
+        -1.0,
+        3.0,
+        "height of the fifth wheel over the rear roll centre",
+    ),
+    _f(
+        "roll_centre_over_undercarriage_cg",
+        "p",
+        "m",
+        -1.0,
+        2.0,
+        "height of the roll centre over the undercarriage centre of gravity",
+    ),
+    _f(
+        "cg_height",
+        "h",
+        "m",
+        -1.0,
+        5.0,
+        "height of the cargo-box centre of gravity over the fifth wheel",
+    ),
+    _f(
+        "roll_centre_height",
+        "q",
+        "m",
+        0.0,
+        3.0,
+        "height of the roll centre over the ground",
+        allow_low=False,
+    ),
+    _f(
+        "roll_stiffness",
+        "k0",
+        "N*m/rad",
+        1.0e4,
+        1.0e8,
+        "trailer axle roll stiffness",
+        aliases=("k",),
+    ),
+    _f(
+        "box_weight",
+        "W_C",
+        "N",
+        0.0,
+        2.0e6,
+        "cargo-box weight including fixed cargo",
+        allow_low=False,
+        weight=True,
+    ),
+    _f(
+        "undercarriage_weight",
+        "W_U",
+        "N",
+        0.0,
+        5.0e5,
+        "undercarriage weight",
+        aliases=("W_Q",),
+        allow_low=False,
+        weight=True,
+    ),
+    _f(
+        "box_roll_inertia",
+        "I_C11",
+        "kg*m^2",
+        0.0,
+        1.0e8,
+        "cargo-box roll moment of inertia about its centre of gravity",
+        allow_low=False,
+    ),
+    _f(
+        "box_pitch_inertia",
+        "I_C22",
+        "kg*m^2",
+        0.0,
+        1.0e9,
+        "cargo-box pitch moment of inertia",
+        allow_low=False,
+    ),
+    _f(
+        "box_yaw_inertia",
+        "I_C33",
+        "kg*m^2",
+        0.0,
+        1.0e9,
+        "cargo-box yaw moment of inertia",
+        allow_low=False,
+    ),
+    _f(
+        "box_inertia_12",
+        "I_C12",
+        "kg*m^2",
+        -1.0e8,
+        1.0e8,
+        "cargo-box product of inertia 12",
+        aliases=("I_C21",),
+    ),
+    _f(
+        "box_inertia_13",
+        "I_C13",
+        "kg*m^2",
+        -1.0e8,
+        1.0e8,
+        "cargo-box product of inertia 13",
+        aliases=("I_C31",),
+    ),
+    _f(
+        "box_inertia_23",
+        "I_C23",
+        "kg*m^2",
+        -1.0e8,
+        1.0e8,
+        "cargo-box product of inertia 23",
+        aliases=("I_C32",),
+    ),
+    _f(
+        "undercarriage_roll_inertia",
+        "I_Q11",
+        "kg*m^2",
+        0.0,
+        1.0e7,
+        "undercarriage roll moment of inertia",
+        allow_low=False,
+    ),
+    _f(
+        "undercarriage_pitch_inertia",
+        "I_Q22",
+        "kg*m^2",
+        0.0,
+        1.0e7,
+        "undercarriage pitch moment of inertia",
+        allow_low=False,
+    ),
+    _f(
+        "undercarriage_yaw_inertia",
+        "I_Q33",
+        "kg*m^2",
+        0.0,
+        1.0e7,
+        "undercarriage yaw moment of inertia",
+        allow_low=False,
+    ),
+    _f(
+        "undercarriage_inertia_13",
+        "I_Q13",
+        "kg*m^2",
+        -1.0e7,
+        1.0e7,
+        "undercarriage product of inertia 13",
+        aliases=("I_Q31",),
+    ),
     _f("gravity", "g", "m/s^2", 1.0, 30.0, "gravitational acceleration"),
 )
 
@@ -116,13 +262,25 @@ CARGO_FIELDS: tuple[FieldSpec, ...] = (
     _f("weight", "W_E", "N", 0.0, 5.0e5, "hung cargo weight", weight=True),
     _f("long_pos", "b", "m", 0.0, 25.0, "distance from the fifth wheel back to the hanging point"),
     _f("lat_pos", "f", "m", -1.5, 1.5, "lateral position of the hanging point (+ = left)"),
-    _f("cord_length", "l", "m", 0.0, 5.0,
-       "length from the hanging point to the cargo's centre of gravity"),
+    _f(
+        "cord_length",
+        "l",
+        "m",
+        0.0,
+        5.0,
+        "length from the hanging point to the cargo's centre of gravity",
+    ),
     _f("height", "H", "m", -1.0, 6.0, "height of the hanging point over the fifth wheel"),
 )
 
-_OPTIONAL_DEFAULTS = {"I_C12": 0.0, "I_C13": 0.0, "I_C23": 0.0, "I_Q13": 0.0,
-                      "g": STANDARD_GRAVITY_MPS2, "t": 0.0}
+_OPTIONAL_DEFAULTS = {
+    "I_C12": 0.0,
+    "I_C13": 0.0,
+    "I_C23": 0.0,
+    "I_Q13": 0.0,
+    "g": STANDARD_GRAVITY_MPS2,
+    "t": 0.0,
+}
 _CARGO_DEFAULTS = {"f": 0.0}
 
 
@@ -149,12 +307,13 @@ def parse_quantity(spec: FieldSpec, raw: Any, where: str) -> float:
     """Convert ``raw`` (a string such as ``"72 in"``) into the SI value of ``spec``."""
     label = f"{where}{spec.name} ({spec.symbol})"
     if isinstance(raw, bool) or not isinstance(raw, str | int | float):
-        raise ConfigError(f"{label}: expected a string with a unit, e.g. \"1.5 {spec.unit}\"; "
-                          f"got {raw!r}")
+        raise ConfigError(
+            f'{label}: expected a string with a unit, e.g. "1.5 {spec.unit}"; got {raw!r}'
+        )
     if isinstance(raw, int | float):
         if raw == 0:
             return _check_range(spec, 0.0, raw, label)  # zero needs no unit
-        raise ConfigError(f"{label} = {raw!r}: missing unit (write e.g. \"{raw} {spec.unit}\")")
+        raise ConfigError(f'{label} = {raw!r}: missing unit (write e.g. "{raw} {spec.unit}")')
     ureg = _ureg()
     try:
         q = ureg.Quantity(raw.strip())
@@ -203,8 +362,9 @@ def _unknown(key: str, known: Mapping[str, FieldSpec], where: str) -> ConfigErro
     return ConfigError(f"{where}unknown key {key!r}{hint} (allowed: {', '.join(names)})")
 
 
-def _resolve(section: Mapping[str, Any], known: dict[str, FieldSpec], where: str
-             ) -> dict[str, float]:
+def _resolve(
+    section: Mapping[str, Any], known: dict[str, FieldSpec], where: str
+) -> dict[str, float]:
     out: dict[str, float] = {}
     given_as: dict[str, str] = {}
     for key, raw in section.items():
@@ -212,8 +372,9 @@ def _resolve(section: Mapping[str, Any], known: dict[str, FieldSpec], where: str
         if spec is None:
             raise _unknown(key, known, where)
         if spec.symbol in out:
-            raise ConfigError(f"{where}{spec.name} given twice (as {given_as[spec.symbol]!r} "
-                              f"and {key!r})")
+            raise ConfigError(
+                f"{where}{spec.name} given twice (as {given_as[spec.symbol]!r} and {key!r})"
+            )
         out[spec.symbol] = parse_quantity(spec, raw, where)
         given_as[spec.symbol] = key
     return out
@@ -224,8 +385,9 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
     allowed_top = {"name", "description", "source", "trailer", "hung_cargo"}
     for key in data:
         if key not in allowed_top:
-            raise ConfigError(f"unknown top-level key {key!r} (allowed: "
-                              f"{', '.join(sorted(allowed_top))})")
+            raise ConfigError(
+                f"unknown top-level key {key!r} (allowed: {', '.join(sorted(allowed_top))})"
+            )
     section = data.get("trailer")
     if not isinstance(section, Mapping):
         raise ConfigError("missing [trailer] table")
@@ -247,22 +409,40 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
         cv.update(_resolve(c, _CARGO_KEYS, where))
         miss = [s for s in CARGO_FIELDS if s.symbol not in cv]
         if miss:
-            raise ConfigError(f"{where[:-1]}: missing field(s): "
-                              + ", ".join(f"{s.name} ({s.symbol})" for s in miss))
-        cargos.append(HungCargo(weight_n=cv["W_E"], long_pos_m=cv["b"], lat_pos_m=cv["f"],
-                                cord_length_m=cv["l"], height_m=cv["H"]))
+            raise ConfigError(
+                f"{where[:-1]}: missing field(s): "
+                + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
+            )
+        cargos.append(
+            HungCargo(
+                weight_n=cv["W_E"],
+                long_pos_m=cv["b"],
+                lat_pos_m=cv["f"],
+                cord_length_m=cv["l"],
+                height_m=cv["H"],
+            )
+        )
     v = values
     trailer = Trailer(
-        kingpin_to_roll_centre_m=v["L"], cg_long_m=v["a"], track_width_m=v["T"],
-        cg_lat_m=v["t"], fifth_wheel_over_roll_centre_m=v["d"],
-        roll_centre_over_undercarriage_cg_m=v["p"], cg_height_m=v["h"],
-        roll_centre_height_m=v["q"], roll_stiffness_nm_per_rad=v["k0"],
-        box_weight_n=v["W_C"], undercarriage_weight_n=v["W_U"],
-        box_inertia_kgm2=((v["I_C11"], v["I_C12"], v["I_C13"]),
-                          (v["I_C12"], v["I_C22"], v["I_C23"]),
-                          (v["I_C13"], v["I_C23"], v["I_C33"])),
+        kingpin_to_roll_centre_m=v["L"],
+        cg_long_m=v["a"],
+        track_width_m=v["T"],
+        cg_lat_m=v["t"],
+        fifth_wheel_over_roll_centre_m=v["d"],
+        roll_centre_over_undercarriage_cg_m=v["p"],
+        cg_height_m=v["h"],
+        roll_centre_height_m=v["q"],
+        roll_stiffness_nm_per_rad=v["k0"],
+        box_weight_n=v["W_C"],
+        undercarriage_weight_n=v["W_U"],
+        box_inertia_kgm2=(
+            (v["I_C11"], v["I_C12"], v["I_C13"]),
+            (v["I_C12"], v["I_C22"], v["I_C23"]),
+            (v["I_C13"], v["I_C23"], v["I_C33"]),
+        ),
         undercarriage_inertia_kgm2=(v["I_Q11"], v["I_Q22"], v["I_Q33"], v["I_Q13"]),
-        hung_cargos=tuple(cargos), gravity_mps2=v["g"],
+        hung_cargos=tuple(cargos),
+        gravity_mps2=v["g"],
         name=str(data.get("name", name)),
     )
     validate_trailer(trailer)
@@ -280,24 +460,32 @@ def validate_trailer(trailer: Trailer) -> None:
     tr = trailer
     half_t = 0.5 * tr.track_width_m
     if abs(tr.cg_lat_m) >= half_t:
-        raise ConfigError(f"cg_lat (t) = {tr.cg_lat_m:g} m: must lie inside the track, "
-                          f"|t| < T/2 = {half_t:g} m")
+        raise ConfigError(
+            f"cg_lat (t) = {tr.cg_lat_m:g} m: must lie inside the track, |t| < T/2 = {half_t:g} m"
+        )
     if tr.roll_centre_over_undercarriage_cg_m >= tr.roll_centre_height_m:
-        raise ConfigError("roll_centre_over_undercarriage_cg (p) must be below "
-                          f"roll_centre_height (q) = {tr.roll_centre_height_m:g} m "
-                          "(the undercarriage centre of gravity is above the ground)")
+        raise ConfigError(
+            "roll_centre_over_undercarriage_cg (p) must be below "
+            f"roll_centre_height (q) = {tr.roll_centre_height_m:g} m "
+            "(the undercarriage centre of gravity is above the ground)"
+        )
     if tr.cg_long_m > 1.5 * tr.kingpin_to_roll_centre_m:
-        raise ConfigError(f"cg_long (a) = {tr.cg_long_m:g} m: allowed up to 1.5 L = "
-                          f"{1.5 * tr.kingpin_to_roll_centre_m:g} m")
+        raise ConfigError(
+            f"cg_long (a) = {tr.cg_long_m:g} m: allowed up to 1.5 L = "
+            f"{1.5 * tr.kingpin_to_roll_centre_m:g} m"
+        )
     for i, c in enumerate(tr.hung_cargos, start=1):
         if abs(c.lat_pos_m) >= half_t:
-            raise ConfigError(f"hung_cargo[{i}].lat_pos (f) = {c.lat_pos_m:g} m: must lie "
-                              f"inside the track, |f| < T/2 = {half_t:g} m")
+            raise ConfigError(
+                f"hung_cargo[{i}].lat_pos (f) = {c.lat_pos_m:g} m: must lie "
+                f"inside the track, |f| < T/2 = {half_t:g} m"
+            )
         if c.long_pos_m > 1.5 * tr.kingpin_to_roll_centre_m:
-            raise ConfigError(f"hung_cargo[{i}].long_pos (b) = {c.long_pos_m:g} m: allowed up "
-                              f"to 1.5 L = {1.5 * tr.kingpin_to_roll_centre_m:g} m")
-    i = tr.box_inertia_matrix()
-    if np.any(np.linalg.eigvalsh(i) <= 0):
+            raise ConfigError(
+                f"hung_cargo[{i}].long_pos (b) = {c.long_pos_m:g} m: allowed up "
+                f"to 1.5 L = {1.5 * tr.kingpin_to_roll_centre_m:g} m"
+            )
+    if np.any(np.linalg.eigvalsh(tr.box_inertia_matrix()) <= 0):
         raise ConfigError("box inertia (I_C11..I_C33 with products) is not positive definite")
     # Static stability and positive wheel loads at rest, both sides.
     for side in (1, -1):
@@ -305,10 +493,13 @@ def validate_trailer(trailer: Trailer) -> None:
         if int(st.status) == Status.STATICALLY_UNSTABLE:
             raise ConfigError(
                 "roll_stiffness (k0) too low for this load: the cargo box has no upright "
-                "equilibrium at rest (raise k0 or lower h / W_C)")
+                "equilibrium at rest (raise k0 or lower h / W_C)"
+            )
         if not float(st.inner_wheel_load_n) > 0:
-            raise ConfigError("the trailer tips at rest: a wheel side carries no load "
-                              "(check cg_lat t, hung cargo f and weights)")
+            raise ConfigError(
+                "the trailer tips at rest: a wheel side carries no load "
+                "(check cg_lat t, hung cargo f and weights)"
+            )
 
 
 # -- presets and files ----------------------------------------------------------------
@@ -324,8 +515,7 @@ def load_document(source: str | Path) -> dict[str, Any]:
     src = str(source)
     path = preset_path(src) if src in PRESETS else Path(src)
     if src not in PRESETS and not path.is_file():
-        raise ConfigError(f"trailer {src!r}: not a preset ({', '.join(PRESETS)}) "
-                          "and no such file")
+        raise ConfigError(f"trailer {src!r}: not a preset ({', '.join(PRESETS)}) and no such file")
     try:
         with open(path, "rb") as fh:
             doc = tomllib.load(fh)
@@ -367,12 +557,16 @@ def apply_overrides(doc: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
         if key in _CARGO_KEYS:
             if index is None:
                 if len(cargos) != 1:
-                    raise ConfigError(f"--set {item!r}: the trailer has {len(cargos)} hung "
-                                      "cargos; address one as cargoN.NAME=VALUE")
+                    raise ConfigError(
+                        f"--set {item!r}: the trailer has {len(cargos)} hung "
+                        "cargos; address one as cargoN.NAME=VALUE"
+                    )
                 index = 0
             if not 0 <= index < len(cargos):
-                raise ConfigError(f"--set {item!r}: no hung cargo number {index + 1} "
-                                  f"(the trailer has {len(cargos)})")
+                raise ConfigError(
+                    f"--set {item!r}: no hung cargo number {index + 1} "
+                    f"(the trailer has {len(cargos)})"
+                )
             spec = _CARGO_KEYS[key]
             for k in list(cargos[index]):
                 if _CARGO_KEYS.get(k) is spec:
@@ -398,22 +592,41 @@ def trailer_to_dict(trailer: Trailer) -> dict[str, Any]:
     i = tr.box_inertia_kgm2
     q = tr.undercarriage_inertia_kgm2
     si = {
-        "L": tr.kingpin_to_roll_centre_m, "a": tr.cg_long_m, "T": tr.track_width_m,
-        "t": tr.cg_lat_m, "d": tr.fifth_wheel_over_roll_centre_m,
-        "p": tr.roll_centre_over_undercarriage_cg_m, "h": tr.cg_height_m,
-        "q": tr.roll_centre_height_m, "k0": tr.roll_stiffness_nm_per_rad,
-        "W_C": tr.box_weight_n, "W_U": tr.undercarriage_weight_n,
-        "I_C11": i[0][0], "I_C22": i[1][1], "I_C33": i[2][2], "I_C12": i[0][1],
-        "I_C13": i[0][2], "I_C23": i[1][2], "I_Q11": q[0], "I_Q22": q[1], "I_Q33": q[2],
-        "I_Q13": q[3], "g": tr.gravity_mps2,
+        "L": tr.kingpin_to_roll_centre_m,
+        "a": tr.cg_long_m,
+        "T": tr.track_width_m,
+        "t": tr.cg_lat_m,
+        "d": tr.fifth_wheel_over_roll_centre_m,
+        "p": tr.roll_centre_over_undercarriage_cg_m,
+        "h": tr.cg_height_m,
+        "q": tr.roll_centre_height_m,
+        "k0": tr.roll_stiffness_nm_per_rad,
+        "W_C": tr.box_weight_n,
+        "W_U": tr.undercarriage_weight_n,
+        "I_C11": i[0][0],
+        "I_C22": i[1][1],
+        "I_C33": i[2][2],
+        "I_C12": i[0][1],
+        "I_C13": i[0][2],
+        "I_C23": i[1][2],
+        "I_Q11": q[0],
+        "I_Q22": q[1],
+        "I_Q33": q[2],
+        "I_Q13": q[3],
+        "g": tr.gravity_mps2,
     }
     specs = {s.symbol: s for s in TRAILER_FIELDS}
     trailer_sec = {specs[k].name: f"{v!r} {specs[k].unit}" for k, v in si.items()}
     cargos = []
     for c in tr.hung_cargos:
         cs = {s.symbol: s for s in CARGO_FIELDS}
-        cv = {"W_E": c.weight_n, "b": c.long_pos_m, "f": c.lat_pos_m, "l": c.cord_length_m,
-              "H": c.height_m}
+        cv = {
+            "W_E": c.weight_n,
+            "b": c.long_pos_m,
+            "f": c.lat_pos_m,
+            "l": c.cord_length_m,
+            "H": c.height_m,
+        }
         cargos.append({cs[k].name: f"{v!r} {cs[k].unit}" for k, v in cv.items()})
     doc: dict[str, Any] = {"name": tr.name, "trailer": trailer_sec}
     if cargos:

@@ -181,8 +181,13 @@ class Segment:
 
     def mirrored(self) -> Segment:
         """The same segment turning the other way."""
-        return Segment(self.kind, self.length_m, -self.start_curvature_per_m,
-                       -self.end_curvature_per_m, -self.lateral_offset_m)
+        return Segment(
+            self.kind,
+            self.length_m,
+            -self.start_curvature_per_m,
+            -self.end_curvature_per_m,
+            -self.lateral_offset_m,
+        )
 
 
 def straight(length_m: float) -> Segment:
@@ -244,8 +249,7 @@ class Road:
         """Heading at arc length ``s`` relative to the start (rad, REP 103 yaw)."""
         s = np.asarray(s, dtype=float)
         idx, u, _ = self._locate(s)
-        ends = np.array([float(seg.heading(np.array([seg.length_m]))[0])
-                         for seg in self.segments])
+        ends = np.array([float(seg.heading(np.array([seg.length_m]))[0]) for seg in self.segments])
         offsets = np.concatenate(([0.0], np.cumsum(ends)[:-1]))
         out = np.empty_like(s)
         for i, seg in enumerate(self.segments):
@@ -347,15 +351,20 @@ def _kinematics(
             a_cmd = active.accel_mps2
         a += min(max(a_cmd - a, -max_da), max_da)
         v_new = v + a * h
-        if active is not None and (active.target_mps - v_new) * active.accel_mps2 < 0:
-            v_new = active.target_mps  # reached the target: cruise
-            a = (v_new - v) / h
-        v_new = max(v_new, 0.0)
-        a_out[k] = a
+        a_step = a
+        if (
+            active is not None
+            and v != active.target_mps
+            and (active.target_mps - v) * (active.target_mps - v_new) <= 0
+        ):
+            v_new = active.target_mps  # target reached within this interval: cruise
+            a_step = (v_new - v) / h
+            a = 0.0
+        if v_new < 0.0:
+            v_new, a_step, a = 0.0, -v / h, 0.0
+        a_out[k] = a_step
         s += 0.5 * (v + v_new) * h
         v = v_new
-        if v == (active.target_mps if active is not None else math.nan):
-            a = 0.0
     return s_out, v_out, a_out
 
 
@@ -402,14 +411,16 @@ def _kmh(v: float) -> float:
 def _ramp_road() -> Road:
     # Cloverleaf loop ramp: deceleration lane, entry clothoid, decreasing-radius spiral
     # 250 m -> 50 m, tight arc, exit clothoid, merge.  Heading: 0.16 + 2.41 + 1.8 + 0.6 rad.
-    return Road((
-        straight(150.0),
-        clothoid(80.0, 0.0, 1.0 / 250.0),
-        spiral(150.0, 250.0, 50.0),
-        arc(50.0, 90.0),
-        clothoid(60.0, 1.0 / 50.0, 0.0),
-        straight(300.0),
-    ))
+    return Road(
+        (
+            straight(150.0),
+            clothoid(80.0, 0.0, 1.0 / 250.0),
+            spiral(150.0, 250.0, 50.0),
+            arc(50.0, 90.0),
+            clothoid(60.0, 1.0 / 50.0, 0.0),
+            straight(300.0),
+        )
+    )
 
 
 def _build_scenarios() -> dict[str, ScenarioSpec]:
@@ -418,57 +429,94 @@ def _build_scenarios() -> dict[str, ScenarioSpec]:
         ScenarioSpec(
             name="highway-curve",
             title="Motorway curve, R = 550 m with 150 m clothoids, at a legal 88 km/h",
-            road=Road((straight(250.0), clothoid(150.0, 0.0, 1 / 550.0), arc(550.0, 600.0),
-                       clothoid(150.0, 1 / 550.0, 0.0), straight(300.0))),
+            road=Road(
+                (
+                    straight(250.0),
+                    clothoid(150.0, 0.0, 1 / 550.0),
+                    arc(550.0, 600.0),
+                    clothoid(150.0, 1 / 550.0, 0.0),
+                    straight(300.0),
+                )
+            ),
             speed=SpeedProfile(_kmh(88.0)),
             duration_s=58.0,
             benign_ratio_limit=0.35,
         ),
         ScenarioSpec(
             name="ramp-too-fast",
-            title=("Cloverleaf exit ramp entered at 80 km/h; the driver brakes late (30 m into "
-                   "the 250 -> 50 m spiral) and too weakly (1.2 m/s^2)"),
+            title=(
+                "Cloverleaf exit ramp entered at 80 km/h; the driver brakes late (30 m into "
+                "the 250 -> 50 m spiral) and too weakly (1.2 m/s^2)"
+            ),
             road=ramp,
-            speed=SpeedProfile(_kmh(80.0), (
-                SpeedChange(-1.2, _kmh(40.0), at_arc_length_m=260.0),
-                SpeedChange(0.8, _kmh(70.0), at_arc_length_m=530.0),
-            )),
+            speed=SpeedProfile(
+                _kmh(80.0),
+                (
+                    SpeedChange(-1.2, _kmh(40.0), at_arc_length_m=260.0),
+                    SpeedChange(0.8, _kmh(70.0), at_arc_length_m=530.0),
+                ),
+            ),
             duration_s=40.0,
             benign_ratio_limit=None,
         ),
         ScenarioSpec(
             name="ramp-correct",
-            title=("The same loop ramp, braked early at 2 m/s^2 on the deceleration lane to "
-                   "30 km/h, accelerating again on the merge"),
+            title=(
+                "The same loop ramp, braked early at 2 m/s^2 on the deceleration lane to "
+                "30 km/h, accelerating again on the merge"
+            ),
             road=ramp,
-            speed=SpeedProfile(_kmh(80.0), (
-                SpeedChange(-2.0, _kmh(30.0), at_arc_length_m=0.0),
-                SpeedChange(1.0, _kmh(70.0), at_arc_length_m=530.0),
-            )),
+            speed=SpeedProfile(
+                _kmh(80.0),
+                (
+                    SpeedChange(-2.0, _kmh(30.0), at_arc_length_m=0.0),
+                    SpeedChange(1.0, _kmh(70.0), at_arc_length_m=530.0),
+                ),
+            ),
             duration_s=75.0,
             benign_ratio_limit=0.5,
         ),
         ScenarioSpec(
             name="roundabout",
-            title=("Roundabout: braking approach, right-hand entry deflection (R 30 m), "
-                   "half a turn round the R 22 m circle at 20 km/h, exit, accelerate"),
-            road=Road((straight(120.0), clothoid(10.0, 0.0, -1 / 30.0), arc(-30.0, 12.0),
-                       clothoid(15.0, -1 / 30.0, 1 / 22.0), arc(22.0, 69.0),
-                       clothoid(15.0, 1 / 22.0, -1 / 30.0), arc(-30.0, 12.0),
-                       clothoid(10.0, -1 / 30.0, 0.0), straight(200.0))),
-            speed=SpeedProfile(_kmh(50.0), (
-                SpeedChange(-1.5, _kmh(20.0), at_arc_length_m=60.0),
-                SpeedChange(1.0, _kmh(50.0), at_arc_length_m=263.0),
-            )),
+            title=(
+                "Roundabout: braking approach, right-hand entry deflection (R 30 m), "
+                "half a turn round the R 22 m circle at 20 km/h, exit, accelerate"
+            ),
+            road=Road(
+                (
+                    straight(120.0),
+                    clothoid(10.0, 0.0, -1 / 30.0),
+                    arc(-30.0, 12.0),
+                    clothoid(15.0, -1 / 30.0, 1 / 22.0),
+                    arc(22.0, 69.0),
+                    clothoid(15.0, 1 / 22.0, -1 / 30.0),
+                    arc(-30.0, 12.0),
+                    clothoid(10.0, -1 / 30.0, 0.0),
+                    straight(200.0),
+                )
+            ),
+            speed=SpeedProfile(
+                _kmh(50.0),
+                (
+                    SpeedChange(-1.5, _kmh(20.0), at_arc_length_m=60.0),
+                    SpeedChange(1.0, _kmh(50.0), at_arc_length_m=263.0),
+                ),
+            ),
             duration_s=48.0,
             benign_ratio_limit=0.5,
         ),
         ScenarioSpec(
             name="double-lane-change",
-            title=("Double lane change (obstacle avoidance), 3.5 m each way over 100 m at "
-                   "80 km/h"),
-            road=Road((straight(150.0), lane_change(100.0, 3.5), straight(50.0),
-                       lane_change(100.0, -3.5), straight(250.0))),
+            title=("Double lane change (obstacle avoidance), 3.5 m each way over 100 m at 80 km/h"),
+            road=Road(
+                (
+                    straight(150.0),
+                    lane_change(100.0, 3.5),
+                    straight(50.0),
+                    lane_change(100.0, -3.5),
+                    straight(250.0),
+                )
+            ),
             speed=SpeedProfile(_kmh(80.0)),
             duration_s=26.0,
             benign_ratio_limit=0.35,
@@ -559,9 +607,15 @@ class SensorSpec:
         """Noise-, bias- and jitter-free sensors (truth sampled at the sensor rates)."""
         zero = (0.0, 0.0, 0.0)
         base: dict[str, object] = dict(
-            speed_noise_mps=0.0, speed_bias_mps=0.0, gyro_noise_rps=0.0, gyro_bias_rps=zero,
-            accel_noise_mps2=0.0, accel_bias_mps2=zero, orientation_noise_rad=0.0,
-            orientation_bias_rad=zero, stamp_jitter_s=0.0,
+            speed_noise_mps=0.0,
+            speed_bias_mps=0.0,
+            gyro_noise_rps=0.0,
+            gyro_bias_rps=zero,
+            accel_noise_mps2=0.0,
+            accel_bias_mps2=zero,
+            orientation_noise_rad=0.0,
+            orientation_bias_rad=zero,
+            stamp_jitter_s=0.0,
         )
         base.update(changes)
         return cls(**base)  # type: ignore[arg-type]
@@ -693,8 +747,10 @@ def _rotate(n: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _basis(theta: np.ndarray) -> np.ndarray:
-    return np.stack([np.ones_like(theta), np.cos(theta), np.sin(theta),
-                     np.cos(2 * theta), np.sin(2 * theta)], axis=-1)
+    return np.stack(
+        [np.ones_like(theta), np.cos(theta), np.sin(theta), np.cos(2 * theta), np.sin(2 * theta)],
+        axis=-1,
+    )
 
 
 @dataclass(frozen=True)
@@ -730,7 +786,9 @@ class RollDynamics:
         """Undamped roll natural frequency at rest (Hz)."""
         return math.sqrt(self.stiffness_nm_per_rad / self.inertia_about_axis_kgm2) / (2 * math.pi)
 
-    def roll_moment(self, theta: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray) -> np.ndarray:
+    def roll_moment(
+        self, theta: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray
+    ) -> np.ndarray:
         """``f_roll`` (the (3.20) residual, N m^2) for signed ``a_s``, ``kappa_s``; exact."""
         return np.real(residuals(self.trailer, theta, accel_s, kappa_s, 1).roll)
 
@@ -746,8 +804,7 @@ class RollDynamics:
         half = 0.5 * self.trailer.kingpin_to_roll_centre_m
         w2 = accel_s * kappa_s
         lat = accel_s * np.sqrt(1.0 - (kappa_s * half) ** 2)
-        return (self._coef0 + w2[..., None] * self._coef_w2
-                + lat[..., None] * self._coef_lat)
+        return self._coef0 + w2[..., None] * self._coef_w2 + lat[..., None] * self._coef_lat
 
     def roll_moment_fast(self, theta: np.ndarray, coef: np.ndarray) -> np.ndarray:
         """``f_roll`` from :meth:`coefficients` (N m^2)."""
@@ -755,14 +812,16 @@ class RollDynamics:
         spring = self.trailer.kingpin_to_roll_centre_m * self.trailer.roll_stiffness_nm_per_rad
         return -spring * theta + np.sum(coef * _basis(theta), axis=-1)
 
-    def roll_accel(self, theta: np.ndarray, theta_dot: np.ndarray, accel_s: np.ndarray,
-                   kappa_s: np.ndarray) -> np.ndarray:
+    def roll_accel(
+        self, theta: np.ndarray, theta_dot: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray
+    ) -> np.ndarray:
         """``theta_ddot = (f_roll/|AP| - c theta_dot) / J_n`` (rad/s^2), exact residuals."""
         m = self.roll_moment(theta, accel_s, kappa_s) / self.ap_length_m
         return (m - self.damping_nms_per_rad * theta_dot) / self.inertia_about_axis_kgm2
 
-    def wheel_loads(self, theta: np.ndarray, theta_ddot: np.ndarray, accel_s: np.ndarray,
-                    kappa_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def wheel_loads(
+        self, theta: np.ndarray, theta_ddot: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Loads on the left and right wheels from (3.11) (N).
 
         For wheel side ``w`` (+1 left) the moment balance about the opposite contact line is
@@ -772,14 +831,20 @@ class RollDynamics:
         tr = self.trailer
         L, T = tr.kingpin_to_roll_centre_m, tr.track_width_m
         theta = np.asarray(theta, float)
-        ian = _rotate(self.axis, theta, (self.inertia_a_kgm2 @ self.axis).reshape(
-            (3,) + (1,) * theta.ndim) * np.ones_like(theta))
+        ian = _rotate(
+            self.axis,
+            theta,
+            (self.inertia_a_kgm2 @ self.axis).reshape((3,) + (1,) * theta.ndim)
+            * np.ones_like(theta),
+        )
         loads = []
         for w in (1, -1):
-            lift = np.real(residuals(tr, w * theta, w * np.asarray(accel_s),
-                                     w * np.asarray(kappa_s), w).lift)
-            r_ab = np.array([-L, -w * 0.5 * T, -tr.roll_centre_height_m
-                             - tr.fifth_wheel_over_roll_centre_m])
+            lift = np.real(
+                residuals(tr, w * theta, w * np.asarray(accel_s), w * np.asarray(kappa_s), w).lift
+            )
+            r_ab = np.array(
+                [-L, -w * 0.5 * T, -tr.roll_centre_height_m - tr.fifth_wheel_over_roll_centre_m]
+            )
             dyn = theta_ddot * np.tensordot(r_ab, ian, axes=(0, 0))
             loads.append(-(lift + dyn) / (w * L * T))
         return loads[0], loads[1]
@@ -795,8 +860,10 @@ def roll_dynamics(trailer: Trailer, damping_ratio: float = DEFAULT_DAMPING_RATIO
         negative damping ratio.
     """
     if trailer.hung_cargos:
-        raise ValueError("hung cargo is not simulated dynamically (the cord is a second "
-                         "degree of freedom); use the steady model for such trailers")
+        raise ValueError(
+            "hung cargo is not simulated dynamically (the cord is a second "
+            "degree of freedom); use the steady model for such trailers"
+        )
     if not damping_ratio >= 0:
         raise ValueError(f"damping_ratio must be >= 0, got {damping_ratio}")
     tr = trailer
@@ -832,15 +899,27 @@ def roll_dynamics(trailer: Trailer, damping_ratio: float = DEFAULT_DAMPING_RATIO
     c_w2 = (fit(1.0, k1) - c0 - lat1 * c_lat) / k1
     c = 2.0 * damping_ratio * math.sqrt(k_net * j_n)
     return RollDynamics(
-        trailer=tr, axis=n, ap_length_m=ap, inertia_about_axis_kgm2=j_n,
-        inertia_a_kgm2=i_a, stiffness_nm_per_rad=k_net, static_roll_rad=psi0,
-        damping_ratio=damping_ratio, damping_nms_per_rad=c,
-        _coef0=c0, _coef_w2=c_w2, _coef_lat=c_lat,
+        trailer=tr,
+        axis=n,
+        ap_length_m=ap,
+        inertia_about_axis_kgm2=j_n,
+        inertia_a_kgm2=i_a,
+        stiffness_nm_per_rad=k_net,
+        static_roll_rad=psi0,
+        damping_ratio=damping_ratio,
+        damping_nms_per_rad=c,
+        _coef0=c0,
+        _coef_w2=c_w2,
+        _coef_lat=c_lat,
     )
 
 
-def _integrate_rk4(model: RollDynamics, coef_half: np.ndarray, dt: float, theta0: float,
-                   ) -> tuple[np.ndarray, np.ndarray]:
+def _integrate_rk4(
+    model: RollDynamics,
+    coef_half: np.ndarray,
+    dt: float,
+    theta0: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Fixed-step RK4 of ``J_n theta_ddot = f_roll/|AP| - c theta_dot``.
 
     ``coef_half`` holds the roll coefficients on the half-step grid (``2 N + 1`` rows), so
@@ -860,8 +939,15 @@ def _integrate_rk4(model: RollDynamics, coef_half: np.ndarray, dt: float, theta0
 
     def f(x: float, w: float, c: tuple[float, ...]) -> float:
         cs, sn = cos(x), sin(x)
-        return (c[0] + c[1] * cs + c[2] * sn + c[3] * (cs * cs - sn * sn)
-                + c[4] * 2.0 * sn * cs - ks * x - cd * w)
+        return (
+            c[0]
+            + c[1] * cs
+            + c[2] * sn
+            + c[3] * (cs * cs - sn * sn)
+            + c[4] * 2.0 * sn * cs
+            - ks * x
+            - cd * w
+        )
 
     for i in range(n):
         ca, cb, cc = rows[2 * i], rows[2 * i + 1], rows[2 * i + 2]
@@ -881,8 +967,7 @@ def _integrate_rk4(model: RollDynamics, coef_half: np.ndarray, dt: float, theta0
 # ======================================================================================
 # Steady references, vectorised over the drive
 # ======================================================================================
-def _by_direction(kappa_s: np.ndarray, fn: Callable[[np.ndarray, int], np.ndarray]
-                  ) -> np.ndarray:
+def _by_direction(kappa_s: np.ndarray, fn: Callable[[np.ndarray, int], np.ndarray]) -> np.ndarray:
     """Apply ``fn(mask_indices, side)`` for left (incl. straight) and right samples."""
     out = np.full(kappa_s.shape, np.nan)
     for side, mask in ((1, kappa_s >= 0), (-1, kappa_s < 0)):
@@ -893,8 +978,12 @@ def _by_direction(kappa_s: np.ndarray, fn: Callable[[np.ndarray, int], np.ndarra
 
 def _steady_roll(tr: Trailer, accel_s: np.ndarray, kappa_s: np.ndarray) -> np.ndarray:
     def fn(idx: np.ndarray, side: int) -> np.ndarray:
-        st = solve_steady(tr, lateral_accel_mps2=np.abs(accel_s[idx]),
-                          curvature_per_m=np.abs(kappa_s[idx]), direction=side)
+        st = solve_steady(
+            tr,
+            lateral_accel_mps2=np.abs(accel_s[idx]),
+            curvature_per_m=np.abs(kappa_s[idx]),
+            direction=side,
+        )
         ok = np.isin(st.status, (Status.CONVERGED, Status.LIFTED))
         return np.where(ok, side * st.roll_rad, np.nan)
 
@@ -917,12 +1006,15 @@ def _quat_mul(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product of ``(..., 4)`` quaternions (x, y, z, w)."""
     px, py, pz, pw = np.moveaxis(p, -1, 0)
     qx, qy, qz, qw = np.moveaxis(q, -1, 0)
-    return np.stack([
-        pw * qx + px * qw + py * qz - pz * qy,
-        pw * qy - px * qz + py * qw + pz * qx,
-        pw * qz + px * qy - py * qx + pz * qw,
-        pw * qw - px * qx - py * qy - pz * qz,
-    ], axis=-1)
+    return np.stack(
+        [
+            pw * qx + px * qw + py * qz - pz * qy,
+            pw * qy - px * qz + py * qw + pz * qx,
+            pw * qz + px * qy - py * qx + pz * qw,
+            pw * qw - px * qx - py * qy - pz * qz,
+        ],
+        axis=-1,
+    )
 
 
 def _quat_rotvec(v: np.ndarray) -> np.ndarray:
@@ -947,8 +1039,7 @@ def _keep(t: np.ndarray, windows: Windows) -> np.ndarray:
     return keep
 
 
-def _stamps(t: np.ndarray, jitter: float, period: float, rng: np.random.Generator
-            ) -> np.ndarray:
+def _stamps(t: np.ndarray, jitter: float, period: float, rng: np.random.Generator) -> np.ndarray:
     if not 0 <= jitter < 0.5 * period:
         raise ValueError(f"stamp jitter {jitter} s must be in [0, half the period {period} s)")
     j = rng.uniform(-jitter, jitter, t.shape) if jitter > 0 else np.zeros(t.shape)
@@ -1061,27 +1152,40 @@ def simulate(
     heading = road.heading(s)
     truth = TruthSamples(
         stamp_ns=_frozen(START_TIME_NS + np.round(tt * 1e9).astype(np.int64)),
-        time_s=_frozen(tt), arc_length_m=_frozen(s[sl]), speed_mps=_frozen(v[sl]),
-        longitudinal_accel_mps2=_frozen(ax[sl]), curvature_per_m=_frozen(kt),
-        yaw_rate_rps=_frozen(v[sl] * kt), heading_rad=_frozen(heading[sl]),
-        lateral_accel_mps2=_frozen(at), roll_rad=_frozen(theta[sl]),
-        roll_rate_rps=_frozen(omega[sl]), roll_accel_rps2=_frozen(alpha[sl]),
+        time_s=_frozen(tt),
+        arc_length_m=_frozen(s[sl]),
+        speed_mps=_frozen(v[sl]),
+        longitudinal_accel_mps2=_frozen(ax[sl]),
+        curvature_per_m=_frozen(kt),
+        yaw_rate_rps=_frozen(v[sl] * kt),
+        heading_rad=_frozen(heading[sl]),
+        lateral_accel_mps2=_frozen(at),
+        roll_rad=_frozen(theta[sl]),
+        roll_rate_rps=_frozen(omega[sl]),
+        roll_accel_rps2=_frozen(alpha[sl]),
         steady_roll_rad=_frozen(_steady_roll(tr, at, kt)),
-        inner_wheel_load_n=_frozen(inner), left_wheel_load_n=_frozen(left[sl]),
-        right_wheel_load_n=_frozen(right[sl]), lifted=_frozen(lifted_full[sl]),
-        liftoff_lateral_accel_mps2=_frozen(a_lift), lateral_accel_ratio=_frozen(ratio),
+        inner_wheel_load_n=_frozen(inner),
+        left_wheel_load_n=_frozen(left[sl]),
+        right_wheel_load_n=_frozen(right[sl]),
+        lifted=_frozen(lifted_full[sl]),
+        liftoff_lateral_accel_mps2=_frozen(a_lift),
+        lateral_accel_ratio=_frozen(ratio),
     )
 
     # Sensors.
     salt = zlib.crc32(f"{spec.name}|{tr.name}|{hand_}".encode())
     rngs = [np.random.default_rng(c) for c in np.random.SeedSequence([seed, salt]).spawn(2)]
     speed = _speed_samples(sensors, t, v, dt, rngs[0])
-    imu = _imu_samples(model, sensors, t, theta, omega, alpha, v, ax, kap, acc, heading, dt,
-                       rngs[1])
+    imu = _imu_samples(
+        model, sensors, t, theta, omega, alpha, v, ax, kap, acc, heading, dt, rngs[1]
+    )
 
     peak = float(np.max(ratio))
-    lift_txt = (f"inner wheels lift off at t = {liftoff_time:.2f} s" if liftoff_time is not None
-                else "no liftoff")
+    lift_txt = (
+        f"inner wheels lift off at t = {liftoff_time:.2f} s"
+        if liftoff_time is not None
+        else "no liftoff"
+    )
     description = (
         f"{spec.name} ({hand_}-hand), trailer {tr.name}: {spec.title}. {spec.duration_s:g} s; "
         f"peak lateral acceleration {np.max(np.abs(acc)):.2f} m/s^2 = {peak:.2f} of the steady "
@@ -1090,11 +1194,22 @@ def simulate(
         f"{damping_ratio:g})."
     )
     return DriveResult(
-        scenario=spec.name, trailer_name=tr.name, hand=hand_, seed=seed,
-        duration_s=spec.duration_s, start_time_ns=START_TIME_NS, dt_s=dt,
-        damping_ratio=damping_ratio, damping_nms_per_rad=model.damping_nms_per_rad,
-        liftoff_time_s=liftoff_time, peak_lateral_accel_ratio=peak, description=description,
-        speed=speed, imu=imu, truth=truth, sensors=sensors,
+        scenario=spec.name,
+        trailer_name=tr.name,
+        hand=hand_,
+        seed=seed,
+        duration_s=spec.duration_s,
+        start_time_ns=START_TIME_NS,
+        dt_s=dt,
+        damping_ratio=damping_ratio,
+        damping_nms_per_rad=model.damping_nms_per_rad,
+        liftoff_time_s=liftoff_time,
+        peak_lateral_accel_ratio=peak,
+        description=description,
+        speed=speed,
+        imu=imu,
+        truth=truth,
+        sensors=sensors,
     )
 
 
@@ -1105,8 +1220,9 @@ def _lookup_scenario(name: str) -> ScenarioSpec:
         raise ValueError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
 
 
-def _speed_samples(sp: SensorSpec, t: np.ndarray, v: np.ndarray, dt: float,
-                   rng: np.random.Generator) -> SpeedSamples:
+def _speed_samples(
+    sp: SensorSpec, t: np.ndarray, v: np.ndarray, dt: float, rng: np.random.Generator
+) -> SpeedSamples:
     k = _stride(sp.speed_rate_hz, dt)
     ts, vs = t[::k], v[::k]
     stamps = _stamps(ts, sp.stamp_jitter_s, 1.0 / sp.speed_rate_hz, rng)
@@ -1115,10 +1231,21 @@ def _speed_samples(sp: SensorSpec, t: np.ndarray, v: np.ndarray, dt: float,
     return SpeedSamples(_frozen(stamps[keep]), _frozen(meas[keep]))
 
 
-def _imu_samples(model: RollDynamics, sp: SensorSpec, t: np.ndarray, theta: np.ndarray,
-                 omega: np.ndarray, alpha: np.ndarray, v: np.ndarray, ax: np.ndarray,
-                 kap: np.ndarray, acc: np.ndarray, heading: np.ndarray, dt: float,
-                 rng: np.random.Generator) -> ImuSamples:
+def _imu_samples(
+    model: RollDynamics,
+    sp: SensorSpec,
+    t: np.ndarray,
+    theta: np.ndarray,
+    omega: np.ndarray,
+    alpha: np.ndarray,
+    v: np.ndarray,
+    ax: np.ndarray,
+    kap: np.ndarray,
+    acc: np.ndarray,
+    heading: np.ndarray,
+    dt: float,
+    rng: np.random.Generator,
+) -> ImuSamples:
     """Body-frame gyro, orientation and specific force of the cargo box."""
     k = _stride(sp.imu_rate_hz, dt)
     tr = model.trailer
@@ -1133,23 +1260,25 @@ def _imu_samples(model: RollDynamics, sp: SensorSpec, t: np.ndarray, theta: np.n
     e3 = np.zeros((3, m))
     e3[2] = 1.0
     w_body = _rotate(n, -th, e3) * yaw + n[:, None] * om
-    gyro = w_body.T + np.array(sp.gyro_bias_rps) + sp.gyro_noise_rps * rng.standard_normal(
-        (m, 3))
+    gyro = w_body.T + np.array(sp.gyro_bias_rps) + sp.gyro_noise_rps * rng.standard_normal((m, 3))
 
     # Orientation: yaw(heading) * rotation(n, theta), then mount bias and noise (body frame).
     q_yaw = np.stack([np.zeros(m), np.zeros(m), np.sin(0.5 * hi), np.cos(0.5 * hi)], axis=-1)
-    q_roll = np.concatenate([n[None, :] * np.sin(0.5 * th)[:, None],
-                             np.cos(0.5 * th)[:, None]], axis=-1)
+    q_roll = np.concatenate(
+        [n[None, :] * np.sin(0.5 * th)[:, None], np.cos(0.5 * th)[:, None]], axis=-1
+    )
     q = _quat_mul(q_yaw, q_roll)
-    err = np.array(sp.orientation_bias_rad) + sp.orientation_noise_rad * rng.standard_normal(
-        (m, 3))
+    err = np.array(sp.orientation_bias_rad) + sp.orientation_noise_rad * rng.standard_normal((m, 3))
     q = _quat_mul(q, _quat_rotvec(err))
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
     q *= np.where(q[:, 3:] < 0, -1.0, 1.0)  # w >= 0
 
     # Specific force at the IMU point, thesis kinematics (3.8) plus dv/dt and the roll terms.
-    pos0 = (np.array([-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m]) if sp.imu_position_m is None
-            else np.array(sp.imu_position_m))
+    pos0 = (
+        np.array([-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m])
+        if sp.imu_position_m is None
+        else np.array(sp.imu_position_m)
+    )
     r = _rotate(n, th, pos0[:, None] * np.ones(m))
     half = 0.5 * tr.kingpin_to_roll_centre_m
     w2 = ai * ki
@@ -1162,5 +1291,6 @@ def _imu_samples(model: RollDynamics, sp: SensorSpec, t: np.ndarray, theta: np.n
     f_body += np.array(sp.accel_bias_mps2) + sp.accel_noise_mps2 * rng.standard_normal((m, 3))
 
     keep = _keep(ti, sp.imu_dropouts_s)
-    return ImuSamples(_frozen(stamps[keep]), _frozen(gyro[keep]), _frozen(q[keep]),
-                      _frozen(f_body[keep]))
+    return ImuSamples(
+        _frozen(stamps[keep]), _frozen(gyro[keep]), _frozen(q[keep]), _frozen(f_body[keep])
+    )

@@ -40,7 +40,7 @@ def _cross(a: tuple[Array, Array, Array], b: tuple[Array, Array, Array]) -> tupl
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _dot(a: tuple[Array, Array, Array], b: tuple[Array, Array, Array]) -> Array:
+def _dot(a: tuple[Array, ...] | list[Array], b: tuple[Array, ...] | list[Array]) -> Array:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
@@ -97,8 +97,7 @@ def residuals(trailer: Trailer, psi: Array, accel: Array, kappa: Array, side: Ar
     return residuals_w(trailer, psi, w2, lateral, side)
 
 
-def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: Array
-                ) -> Residuals:
+def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: Array) -> Residuals:
     """(3.19) and (3.20) with ``omega**2 = w2`` and ``omega**2 sqrt(R**2 - (L/2)**2) = lateral``.
 
     The two path quantities enter linearly; :func:`residuals` ties them to ``(a, kappa)``.
@@ -139,8 +138,9 @@ def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: A
     # Gyroscopic term omega x (I_C . omega) with I_C = R^T I_C^0 R, eq. (3.26).
     i0 = tr.box_inertia_kgm2
     e3_body = _rotate(n, cos, -sin, (0.0, 0.0, 1.0))  # R_(U-u) U3
-    i_e3_body = tuple(i0[r][0] * e3_body[0] + i0[r][1] * e3_body[1] + i0[r][2] * e3_body[2]
-                      for r in range(3))
+    i_e3_body = tuple(
+        i0[r][0] * e3_body[0] + i0[r][1] * e3_body[1] + i0[r][2] * e3_body[2] for r in range(3)
+    )
     i_e3 = _rotate(n, cos, sin, i_e3_body)  # I_C . U3
     gyro_c = (-w2 * i_e3[1], w2 * i_e3[0], 0.0)
     # Undercarriage: I_Q . U3 = (I_Q13, 0, I_Q33), eq. (3.25).
@@ -161,8 +161,9 @@ def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: A
         r_as = _rotate(n, cos, sin, (-cargo.long_pos_m, cargo.lat_pos_m, cargo.height_m))
         e = cord_direction(r_as, cargo.cord_length_m, w2, side * lateral, half_chord, g)
         directions.append(e)
-        acc_e = centripetal(r_as[0] + cargo.cord_length_m * e[0],
-                            r_as[1] + cargo.cord_length_m * e[1])
+        acc_e = centripetal(
+            r_as[0] + cargo.cord_length_m * e[0], r_as[1] + cargo.cord_length_m * e[1]
+        )
         # r_AS x m_E [omega x (omega x r_OE) - g], eqs. (5.15), (5.16), (5.19).
         cargo_term = _cross(r_as, (m_e * acc_e[0], m_e * acc_e[1], m_e * g))
         for i in range(3):

@@ -69,8 +69,13 @@ def energies(
     L = tr.kingpin_to_roll_centre_m
     rot = _r_u_from_u(tr, side * psi)
     omega = np.array([0.0, 0.0, side * speed_mps / radius_m])
-    r_oa = np.array([L / 2, -side * math.sqrt(radius_m**2 - (L / 2) ** 2),
-                     tr.fifth_wheel_over_roll_centre_m + tr.roll_centre_over_undercarriage_cg_m])
+    r_oa = np.array(
+        [
+            L / 2,
+            -side * math.sqrt(radius_m**2 - (L / 2) ** 2),
+            tr.fifth_wheel_over_roll_centre_m + tr.roll_centre_over_undercarriage_cg_m,
+        ]
+    )
     r_ac0 = np.array([-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m])
     r_oc = r_oa + rot.T @ r_ac0  # eqs. (3.32), (3.33)
     v_c = np.cross(omega, r_oc)  # eq. (4.8)

@@ -32,13 +32,25 @@ _FIT_TOL = 1e-11
 
 
 def _basis(theta: Array) -> tuple[Array, ...]:
-    return (np.ones_like(theta), np.cos(theta), np.sin(theta), np.cos(2 * theta),
-            np.sin(2 * theta), theta)
+    return (
+        np.ones_like(theta),
+        np.cos(theta),
+        np.sin(theta),
+        np.cos(2 * theta),
+        np.sin(2 * theta),
+        theta,
+    )
 
 
 def _dbasis(theta: Array) -> tuple[Array, ...]:
-    return (np.zeros_like(theta), -np.sin(theta), np.cos(theta), -2 * np.sin(2 * theta),
-            2 * np.cos(2 * theta), np.ones_like(theta))
+    return (
+        np.zeros_like(theta),
+        -np.sin(theta),
+        np.cos(theta),
+        -2 * np.sin(2 * theta),
+        2 * np.cos(2 * theta),
+        np.ones_like(theta),
+    )
 
 
 @dataclass(frozen=True)

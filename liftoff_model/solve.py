@@ -61,7 +61,9 @@ def _direction_sign(direction: str | int) -> int:
 # --------------------------------------------------------------------------------------
 # Branch helpers: lateral acceleration eliminated from the roll equation (3.20).
 # --------------------------------------------------------------------------------------
-def _accel_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tuple[Array, Residuals]:
+def _accel_on_branch(
+    trailer: Trailer, psi: Array, kappa: Array, side: int
+) -> tuple[Array, Residuals]:
     """Lateral acceleration ``a(psi)`` solving (3.20) at roll ``psi``; exact and complex-safe.
 
     Without hung cargo (3.20) is affine in ``a`` (two evaluations give it exactly); with hung
@@ -284,8 +286,10 @@ def _reduced_accel(model: ReducedModel, psi: np.ndarray, kappa: np.ndarray) -> n
 
 def _residual_scale(trailer: Trailer) -> float:
     """Size of the terms of (3.19)-(3.20) (N m^2), for convergence checks."""
-    return (trailer.total_weight_n * trailer.kingpin_to_roll_centre_m * trailer.track_width_m
-            + trailer.roll_stiffness_nm_per_rad * trailer.kingpin_to_roll_centre_m)
+    return (
+        trailer.total_weight_n * trailer.kingpin_to_roll_centre_m * trailer.track_width_m
+        + trailer.roll_stiffness_nm_per_rad * trailer.kingpin_to_roll_centre_m
+    )
 
 
 def solve_liftoff(

@@ -143,7 +143,9 @@ class LiftoffTable:
         psi = float(rr[i] + w * (rr[i + 1] - rr[i]))
         ok = bool(tab.status[i] == Status.CONVERGED and tab.status[i + 1] == Status.CONVERGED)
         speed = math.sqrt(a / abs(k)) if ok else math.inf
-        if not ok and (tab.status[i] != Status.NO_LIFTOFF or tab.status[i + 1] != Status.NO_LIFTOFF):
+        if not ok and (
+            tab.status[i] != Status.NO_LIFTOFF or tab.status[i + 1] != Status.NO_LIFTOFF
+        ):
             speed = math.nan
         return LiftoffLookup(k, side, speed, a, side * psi, inside, ok)
 
@@ -160,8 +162,9 @@ class LiftoffTable:
         side = 1 if k >= 0 else -1
         tab = self.side(side)
         i, w, _ = self._locate(abs(k))
-        a_lift = tab.lateral_accel_mps2[i] + w * (tab.lateral_accel_mps2[i + 1]
-                                                  - tab.lateral_accel_mps2[i])
+        a_lift = tab.lateral_accel_mps2[i] + w * (
+            tab.lateral_accel_mps2[i + 1] - tab.lateral_accel_mps2[i]
+        )
         if not math.isfinite(a_lift) or a_lift <= 0:
             return math.nan
         nf = self.accel_fraction.size - 1
@@ -169,8 +172,9 @@ class LiftoffTable:
         j = min(int(u), nf - 1)
         v = u - j
         g = tab.steady_roll_rad
-        psi = ((1 - w) * ((1 - v) * g[i, j] + v * g[i, j + 1])
-               + w * ((1 - v) * g[i + 1, j] + v * g[i + 1, j + 1]))
+        psi = (1 - w) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + w * (
+            (1 - v) * g[i + 1, j] + v * g[i + 1, j + 1]
+        )
         if k == 0.0 and a > 0.0:
             return math.nan  # straight road with lateral acceleration: not a steady turn
         return side * float(psi)
@@ -259,29 +263,48 @@ def load_table(path: str | Path) -> LiftoffTable:
     if not isinstance(doc, dict) or doc.get("format") != TABLE_FORMAT:
         raise ConfigError(f"{p}: not a liftoff table (format {TABLE_FORMAT!r} expected)")
     if doc.get("model_version") != MODEL_VERSION:
-        raise ConfigError(f"{p}: made by model version {doc.get('model_version')!r}, this is "
-                          f"{MODEL_VERSION!r}; regenerate it with liftoff-table -o")
+        raise ConfigError(
+            f"{p}: made by model version {doc.get('model_version')!r}, this is "
+            f"{MODEL_VERSION!r}; regenerate it with liftoff-table -o"
+        )
     if "grid" not in doc:
-        raise ConfigError(f"{p}: has rows for chosen radii only, no lookup grid; make the "
-                          "node's table without --radius")
+        raise ConfigError(
+            f"{p}: has rows for chosen radii only, no lookup grid; make the "
+            "node's table without --radius"
+        )
     trailer = trailer_from_dict(doc["trailer"], name=doc["trailer"].get("name", p.stem))
     g = doc["grid"]
     k = _unfloats(g["curvature_per_m"])
     f = _unfloats(g["accel_fraction"])
-    return LiftoffTable(trailer=trailer, curvature_per_m=k, accel_fraction=f,
-                        left=_dir_from_doc(g["left"], k.size, f.size),
-                        right=_dir_from_doc(g["right"], k.size, f.size),
-                        model_version=doc["model_version"])
+    return LiftoffTable(
+        trailer=trailer,
+        curvature_per_m=k,
+        accel_fraction=f,
+        left=_dir_from_doc(g["left"], k.size, f.size),
+        right=_dir_from_doc(g["right"], k.size, f.size),
+        model_version=doc["model_version"],
+    )
 
 
 def _as_solution(kappa: np.ndarray, t: DirectionTable) -> LiftoffSolution:
     with np.errstate(divide="ignore", invalid="ignore"):
-        speed = np.where(kappa > 0, np.sqrt(t.lateral_accel_mps2 / np.where(kappa > 0, kappa, 1)),
-                         np.inf)
-    speed = np.where(t.status == Status.CONVERGED, speed,
-                     np.where(t.status == Status.NO_LIFTOFF, np.inf, np.nan))
-    return LiftoffSolution(kappa, t.direction, speed, t.roll_rad, t.lateral_accel_mps2,
-                           t.status, np.zeros(kappa.shape, np.int32), t.swing_rad, t.azimuth_rad)
+        speed = np.where(
+            kappa > 0, np.sqrt(t.lateral_accel_mps2 / np.where(kappa > 0, kappa, 1)), np.inf
+        )
+    speed = np.where(
+        t.status == Status.CONVERGED, speed, np.where(t.status == Status.NO_LIFTOFF, np.inf, np.nan)
+    )
+    return LiftoffSolution(
+        kappa,
+        t.direction,
+        speed,
+        t.roll_rad,
+        t.lateral_accel_mps2,
+        t.status,
+        np.zeros(kappa.shape, np.int32),
+        t.swing_rad,
+        t.azimuth_rad,
+    )
 
 
 def solution_rows(sol: LiftoffSolution) -> list[dict[str, Any]]:
@@ -307,8 +330,10 @@ def solution_rows(sol: LiftoffSolution) -> list[dict[str, Any]]:
         }
         if sol.swing_rad.shape[0]:
             row["cargos"] = [
-                {"swing_deg": _deg(sol.swing_rad[j].ravel()[i]),
-                 "azimuth_deg": _deg(sol.azimuth_rad[j].ravel()[i])}
+                {
+                    "swing_deg": _deg(sol.swing_rad[j].ravel()[i]),
+                    "azimuth_deg": _deg(sol.azimuth_rad[j].ravel()[i]),
+                }
                 for j in range(sol.swing_rad.shape[0])
             ]
         rows.append(row)
@@ -319,8 +344,9 @@ def _deg(x: float) -> float | None:
     return math.degrees(float(x)) if math.isfinite(x) else None
 
 
-def curvature_grid(min_radius_m: float = DEFAULT_MIN_RADIUS_M,
-                   intervals: int = DEFAULT_INTERVALS) -> np.ndarray:
+def curvature_grid(
+    min_radius_m: float = DEFAULT_MIN_RADIUS_M, intervals: int = DEFAULT_INTERVALS
+) -> np.ndarray:
     """Uniform curvature grid ``0 .. 1/min_radius_m`` with ``intervals`` steps (1/m)."""
     return np.linspace(0.0, 1.0 / min_radius_m, intervals + 1)
 
@@ -334,8 +360,9 @@ def build_table(
 ) -> LiftoffTable:
     """Solve the model on the lookup grid for both directions (vectorised; ~10 ms)."""
     if not min_radius_m > trailer.min_radius_m:
-        raise ConfigError(f"min radius {min_radius_m:g} m: must exceed L/2 = "
-                          f"{trailer.min_radius_m:g} m")
+        raise ConfigError(
+            f"min radius {min_radius_m:g} m: must exceed L/2 = {trailer.min_radius_m:g} m"
+        )
     kappa = curvature_grid(min_radius_m, intervals)
     frac = np.linspace(0.0, MAX_ACCEL_FRACTION, fractions)
     tabs = []
@@ -348,9 +375,23 @@ def build_table(
         ok = np.isfinite(acc)
         steady = np.full(acc.shape, np.nan)
         if ok.any():
-            st = solve_steady(trailer, lateral_accel_mps2=acc[ok], curvature_per_m=kk[ok],
-                              direction=side, roll_guess_rad=guess[ok])
+            st = solve_steady(
+                trailer,
+                lateral_accel_mps2=acc[ok],
+                curvature_per_m=kk[ok],
+                direction=side,
+                roll_guess_rad=guess[ok],
+            )
             steady[ok] = np.where(st.status != Status.NOT_CONVERGED, st.roll_rad, np.nan)
-        tabs.append(DirectionTable(side, sol.lateral_accel_mps2, sol.roll_rad, sol.status,
-                                   sol.swing_rad, sol.azimuth_rad, steady))
+        tabs.append(
+            DirectionTable(
+                side,
+                sol.lateral_accel_mps2,
+                sol.roll_rad,
+                sol.status,
+                sol.swing_rad,
+                sol.azimuth_rad,
+                steady,
+            )
+        )
     return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1])

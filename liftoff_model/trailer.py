@@ -166,7 +166,7 @@ class Trailer:
         return replace(
             self,
             cg_lat_m=-self.cg_lat_m,
-            box_inertia_kgm2=tuple(tuple(float(x) for x in row) for row in im),
+            box_inertia_kgm2=tuple((float(r[0]), float(r[1]), float(r[2])) for r in im),
             hung_cargos=tuple(replace(c, lat_pos_m=-c.lat_pos_m) for c in self.hung_cargos),
             name=f"{self.name} (mirrored)",
         )

@@ -88,18 +88,24 @@ class MonitorParams:
             spec = PARAM_RANGES[f.name]
             v = getattr(self, f.name)
             if not (isinstance(v, int | float) and math.isfinite(v) and spec[0] <= v <= spec[1]):
-                raise ValueError(f"{f.name} = {v!r}: allowed range [{spec[0]:g}, {spec[1]:g}]"
-                                 f" ({spec[2]})")
+                raise ValueError(
+                    f"{f.name} = {v!r}: allowed range [{spec[0]:g}, {spec[1]:g}] ({spec[2]})"
+                )
         for kind in ("speed_ratio", "roll_ratio"):
-            a, w, c = (getattr(self, f"{lvl}_{kind}") for lvl in ("advisory", "warning",
-                                                                    "critical"))
+            a, w, c = (
+                getattr(self, f"{lvl}_{kind}") for lvl in ("advisory", "warning", "critical")
+            )
             if not a < w < c:
-                raise ValueError(f"thresholds must increase: advisory_{kind} < warning_{kind} "
-                                 f"< critical_{kind} (got {a:g}, {w:g}, {c:g})")
+                raise ValueError(
+                    f"thresholds must increase: advisory_{kind} < warning_{kind} "
+                    f"< critical_{kind} (got {a:g}, {w:g}, {c:g})"
+                )
         if not self.advisory_ttl_s > self.warning_ttl_s > self.critical_ttl_s:
-            raise ValueError("thresholds must decrease: advisory_ttl_s > warning_ttl_s > "
-                             f"critical_ttl_s (got {self.advisory_ttl_s:g}, "
-                             f"{self.warning_ttl_s:g}, {self.critical_ttl_s:g})")
+            raise ValueError(
+                "thresholds must decrease: advisory_ttl_s > warning_ttl_s > "
+                f"critical_ttl_s (got {self.advisory_ttl_s:g}, "
+                f"{self.warning_ttl_s:g}, {self.critical_ttl_s:g})"
+            )
         if self.advisory_ttl_s > self.ttl_horizon_s:
             raise ValueError("advisory_ttl_s must not exceed ttl_horizon_s")
 
@@ -274,9 +280,16 @@ class LiftoffMonitor:
 
     def input_status(self) -> dict[str, dict[str, Any]]:
         """Per-input diagnostics: last stamp, fault, received and rejected counts."""
-        return {n: {"last_stamp_s": i.last_stamp, "fault": i.fault, "received": i.received,
-                    "rejected": i.rejected, "age_s": self._now - i.last_stamp}
-                for n, i in self._in.items()}
+        return {
+            n: {
+                "last_stamp_s": i.last_stamp,
+                "fault": i.fault,
+                "received": i.received,
+                "rejected": i.rejected,
+                "age_s": self._now - i.last_stamp,
+            }
+            for n, i in self._in.items()
+        }
 
     # -- inputs ---------------------------------------------------------------------------
     def on_speed(self, stamp_s: float, speed_mps: float) -> Evaluation:
@@ -358,8 +371,7 @@ class LiftoffMonitor:
             if inp.good_run >= p.recovery_samples:
                 inp.fault = ""
         if name == "speed":
-            self._speed.update(max(value, 0.0), stamp, p.speed_filter_tau_s,
-                               p.trend_filter_tau_s)
+            self._speed.update(max(value, 0.0), stamp, p.speed_filter_tau_s, p.trend_filter_tau_s)
         elif name == "roll":
             self._roll.update(value, stamp, p.roll_filter_tau_s, p.trend_filter_tau_s)
         else:
@@ -392,11 +404,15 @@ class LiftoffMonitor:
             if i.fault:
                 problems.append(f"{n}: {i.fault}")
             elif now - i.last_stamp > p.stale_timeout_s:
-                problems.append(f"{n} stale: no message for {now - i.last_stamp:.2f} s "
-                                f"(timeout {p.stale_timeout_s:g} s)")
-        if not problems and not (math.isfinite(self._speed.value)
-                                 and math.isfinite(self._curv.value)
-                                 and math.isfinite(self._roll.value)):
+                problems.append(
+                    f"{n} stale: no message for {now - i.last_stamp:.2f} s "
+                    f"(timeout {p.stale_timeout_s:g} s)"
+                )
+        if not problems and not (
+            math.isfinite(self._speed.value)
+            and math.isfinite(self._curv.value)
+            and math.isfinite(self._roll.value)
+        ):
             problems.append("warming up")
         return "; ".join(problems)
 
@@ -405,16 +421,29 @@ class LiftoffMonitor:
         now = max(now, self._now) if math.isfinite(self._now) else now
         why = self._unavailable_reason(now)
         if why:
-            return self._publish(Evaluation(stamp_s=now, valid=False, level=Level.UNAVAILABLE,
-                                            reason=why,
-                                            speed_mps=self._in["speed"].value,
-                                            yaw_rate_rps=self._in["yaw_rate"].value,
-                                            roll_rad=self._in["roll"].value), now)
+            return self._publish(
+                Evaluation(
+                    stamp_s=now,
+                    valid=False,
+                    level=Level.UNAVAILABLE,
+                    reason=why,
+                    speed_mps=self._in["speed"].value,
+                    yaw_rate_rps=self._in["yaw_rate"].value,
+                    roll_rad=self._in["roll"].value,
+                ),
+                now,
+            )
         ev = self._margins(now)
         if ev is None:
-            return self._publish(Evaluation(stamp_s=now, valid=False, level=Level.UNAVAILABLE,
-                                            reason="no liftoff figures for this state (outside the model)"),
-                                 now)
+            return self._publish(
+                Evaluation(
+                    stamp_s=now,
+                    valid=False,
+                    level=Level.UNAVAILABLE,
+                    reason="no liftoff figures for this state (outside the model)",
+                ),
+                now,
+            )
         return self._publish(ev, now)
 
     def _margins(self, now: float) -> Evaluation | None:
@@ -452,8 +481,11 @@ class LiftoffMonitor:
         lvl, reason = self._margin_level(speed_ratio, roll_ratio, ttl)
         # Measured roll well above the model: trailer heavier or higher than configured.
         flagged = False
-        if (math.isfinite(excess) and a_ratio >= p.roll_excess_min_accel_ratio
-                and excess > max(p.roll_excess_rad, p.roll_excess_fraction * abs(expected))):
+        if (
+            math.isfinite(excess)
+            and a_ratio >= p.roll_excess_min_accel_ratio
+            and excess > max(p.roll_excess_rad, p.roll_excess_fraction * abs(expected))
+        ):
             if not math.isfinite(self._excess_since):
                 self._excess_since = now
             flagged = now - self._excess_since >= p.roll_excess_hold_s
@@ -461,9 +493,11 @@ class LiftoffMonitor:
             self._excess_since = INF
         if flagged:
             raised = Level(min(max(lvl + 1, Level.ADVISORY), Level.CRITICAL))
-            note = (f"measured roll {math.degrees(side * roll):.2f} deg exceeds the model's "
-                    f"{math.degrees(side * expected):.2f} deg by {math.degrees(excess):.2f} deg:"
-                    " trailer heavier or higher than configured")
+            note = (
+                f"measured roll {math.degrees(side * roll):.2f} deg exceeds the model's "
+                f"{math.degrees(side * expected):.2f} deg by {math.degrees(excess):.2f} deg:"
+                " trailer heavier or higher than configured"
+            )
             reason = note if lvl == Level.OK else f"{reason}; {note}"
             lvl = raised
         margin = v_lift - v if math.isfinite(v_lift) else INF
@@ -471,24 +505,36 @@ class LiftoffMonitor:
         if any(math.isnan(x) for x in core):
             return None  # never a NaN margin marked valid
         return Evaluation(
-            stamp_s=now, valid=True, level=lvl, reason=reason, speed_mps=v,
-            yaw_rate_rps=w, curvature_per_m=kappa, path_radius_m=radius,
-            turn_direction=0 if straight else side, liftoff_speed_mps=v_lift,
-            speed_margin_mps=margin, speed_ratio=speed_ratio, lateral_accel_mps2=a_lat,
-            liftoff_lateral_accel_mps2=a_lift, lateral_accel_ratio=a_ratio, roll_rad=roll,
-            liftoff_roll_rad=roll_lift, roll_ratio=roll_ratio, expected_roll_rad=expected,
-            roll_excess_rad=excess, time_to_liftoff_s=ttl,
+            stamp_s=now,
+            valid=True,
+            level=lvl,
+            reason=reason,
+            speed_mps=v,
+            yaw_rate_rps=w,
+            curvature_per_m=kappa,
+            path_radius_m=radius,
+            turn_direction=0 if straight else side,
+            liftoff_speed_mps=v_lift,
+            speed_margin_mps=margin,
+            speed_ratio=speed_ratio,
+            lateral_accel_mps2=a_lat,
+            liftoff_lateral_accel_mps2=a_lift,
+            lateral_accel_ratio=a_ratio,
+            roll_rad=roll,
+            liftoff_roll_rad=roll_lift,
+            roll_ratio=roll_ratio,
+            expected_roll_rad=expected,
+            roll_excess_rad=excess,
+            time_to_liftoff_s=ttl,
         )
 
-    def _margin_level(self, speed_ratio: float, roll_ratio: float, ttl: float
-                      ) -> tuple[Level, str]:
+    def _margin_level(self, speed_ratio: float, roll_ratio: float, ttl: float) -> tuple[Level, str]:
         """Raw level from the thresholds, with hysteresis against the current level."""
         p = self.params
         cur = self._level if self._level != Level.UNAVAILABLE else Level.OK
         best = Level.OK
         why = "margins OK"
-        names = {Level.ADVISORY: "advisory", Level.WARNING: "warning",
-                 Level.CRITICAL: "critical"}
+        names = {Level.ADVISORY: "advisory", Level.WARNING: "warning", Level.CRITICAL: "critical"}
         for lvl in (Level.CRITICAL, Level.WARNING, Level.ADVISORY):
             nm = names[lvl]
             # Hysteresis: to stay at (or above) the current level, a smaller value suffices.
@@ -544,7 +590,7 @@ class LiftoffMonitor:
                 prev_t, prev_e = t, e
             if hit is None:
                 return INF
-            lo, elo, hi, ehi = hit
+            lo, _, hi, _ = hit
             for _ in range(30):
                 mid = 0.5 * (lo + hi)
                 em = excess(mid, a_lift)

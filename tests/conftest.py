@@ -28,6 +28,7 @@ settings.register_profile(
     print_blob=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
-settings.register_profile("thorough", parent=settings.get_profile("deterministic"),
-                          max_examples=2000)
+settings.register_profile(
+    "thorough", parent=settings.get_profile("deterministic"), max_examples=2000
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))

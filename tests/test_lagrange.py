@@ -44,8 +44,9 @@ def test_difference_is_the_spring_projection():
     # With the d = 0 (horizontal roll axis) the two spring models coincide exactly.
     flat = replace(tr, fifth_wheel_over_roll_centre_m=0.0)
     pf = liftoff(flat, 500.0)
-    assert_allclose(lagrange_roll_rad(flat, pf.speed_mps, 500.0, spring="thesis"), pf.roll_rad,
-                    rtol=1e-12)
+    assert_allclose(
+        lagrange_roll_rad(flat, pf.speed_mps, 500.0, spring="thesis"), pf.roll_rad, rtol=1e-12
+    )
     assert abs(psi_l - p.roll_rad) / p.roll_rad * 100 > stiff_pct  # amplified by gravity
 
 

@@ -56,8 +56,7 @@ REFERENCE = [
 ]
 
 
-@pytest.mark.parametrize(("preset", "radius", "speed", "speed_tol", "roll", "roll_tol"),
-                         REFERENCE)
+@pytest.mark.parametrize(("preset", "radius", "speed", "speed_tol", "roll", "roll_tol"), REFERENCE)
 def test_section_4_1_1_reference_values(preset, radius, speed, speed_tol, roll, roll_tol):
     p = liftoff(load_trailer(preset), radius, "left")
     assert p.converged
@@ -67,7 +66,7 @@ def test_section_4_1_1_reference_values(preset, radius, speed, speed_tol, roll, 
 
 
 def test_roll_change_percentages_of_section_4_1_1(unloaded, partial, loaded):
-    """"the differences are only 0.020 %, 0.00 % and 0.029 %" (100 m -> 1000 m), sect. 4.1.1."""
+    """ "the differences are only 0.020 %, 0.00 % and 0.029 %" (100 m -> 1000 m), sect. 4.1.1."""
     for tr, pct, tol in ((unloaded, 0.020, 0.002), (partial, 0.00, 0.005), (loaded, 0.029, 0.002)):
         sol = solve_liftoff(tr, radius_m=[100.0, 1000.0])
         change = abs(sol.roll_rad[1] - sol.roll_rad[0]) / sol.roll_rad[0] * 100
@@ -119,8 +118,10 @@ def test_radius_below_half_chord_is_reported(loaded):
 def test_static_inner_wheel_load_is_the_axle_share(loaded):
     """At rest the inner side carries half of W_C a / L plus half of W_U (from (3.19))."""
     st0 = solve_steady(loaded, lateral_accel_mps2=0.0, curvature_per_m=0.0)
-    expected = 0.5 * loaded.box_weight_n * loaded.cg_long_m / loaded.kingpin_to_roll_centre_m \
+    expected = (
+        0.5 * loaded.box_weight_n * loaded.cg_long_m / loaded.kingpin_to_roll_centre_m
         + 0.5 * loaded.undercarriage_weight_n
+    )
     assert_allclose(st0.inner_wheel_load_n, expected, rtol=1e-12)
     assert_allclose(st0.roll_rad, 0.0, atol=1e-12)  # rounding of the reduced form
 
@@ -133,8 +134,9 @@ def test_steady_state_reaches_liftoff_continuously(loaded):
     assert np.all(np.diff(st_.roll_rad) > 0) and np.all(np.diff(st_.inner_wheel_load_n) < 0)
     assert_allclose(st_.roll_rad[-1], p.roll_rad, rtol=1e-9)
     assert_allclose(st_.inner_wheel_load_n[-1], 0.0, atol=1e-5)
-    beyond = solve_steady(loaded, lateral_accel_mps2=1.1 * p.lateral_accel_mps2,
-                          curvature_per_m=1 / radius)
+    beyond = solve_steady(
+        loaded, lateral_accel_mps2=1.1 * p.lateral_accel_mps2, curvature_per_m=1 / radius
+    )
     assert int(beyond.status) == Status.LIFTED
 
 
@@ -160,9 +162,14 @@ def test_zero_length_cord_equals_cargo_fixed_at_s(unloaded):
         return m * (r @ r * np.eye(3) - np.outer(r, r))
 
     inertia = unloaded.box_inertia_matrix() + shift(m_c, c - cg) + shift(m_e, s - cg)
-    merged = replace(unloaded, box_weight_n=unloaded.box_weight_n + w_e, cg_long_m=-cg[0],
-                     cg_lat_m=cg[1], cg_height_m=cg[2],
-                     box_inertia_kgm2=tuple(tuple(float(x) for x in row) for row in inertia))
+    merged = replace(
+        unloaded,
+        box_weight_n=unloaded.box_weight_n + w_e,
+        cg_long_m=-cg[0],
+        cg_lat_m=cg[1],
+        cg_height_m=cg[2],
+        box_inertia_kgm2=tuple(tuple(float(x) for x in row) for row in inertia),
+    )
     r = np.array([15.0, 100.0, 1000.0])
     for side in ("left", "right"):
         a = solve_liftoff(merged, radius_m=r, direction=side)
@@ -178,14 +185,16 @@ def test_hung_cargo_preset_cord_is_in_equilibrium():
     # The cord leans outward by about atan(a/g) from the true vertical, while the box's own
     # downward axis leans inward by psi (the box top rolls outward): swing = sum of the two.
     swing = p.cargos[0].swing_rad
-    assert_allclose(swing, math.atan(p.lateral_accel_mps2 / tr.gravity_mps2) + p.roll_rad,
-                    atol=math.radians(0.2))
+    assert_allclose(
+        swing,
+        math.atan(p.lateral_accel_mps2 / tr.gravity_mps2) + p.roll_rad,
+        atol=math.radians(0.2),
+    )
     assert 0 < math.degrees(p.cargos[0].azimuth_rad) < 2
 
 
 # -- both directions ----------------------------------------------------------------------
-@given(t=st.floats(-0.3, 0.3), f=st.floats(-0.3, 0.3),
-       radius=st.floats(15.0, 5000.0))
+@given(t=st.floats(-0.3, 0.3), f=st.floats(-0.3, 0.3), radius=st.floats(15.0, 5000.0))
 def test_right_turn_is_left_turn_of_mirror_image(t, f, radius):
     base = load_trailer("thesis-hung-cargo")
     tr = replace(base, cg_lat_m=t, hung_cargos=(replace(base.hung_cargos[0], lat_pos_m=f),))
@@ -222,12 +231,35 @@ SWEEPS = {
     # name: (function of (trailer, 0|1) over the Appendix range, dv sign unloaded, loaded,
     #        dpsi sign unloaded, loaded) -- from the text of 4.1.2.1 .. 4.1.3.3
     "T": (lambda t, x: replace(t, track_width_m=(62 + 20 * x) * IN), +1, +1, +1, +1),
-    "q": (lambda t, x: replace(t, roll_centre_height_m=(19 + 20 * x) * IN,
-                               fifth_wheel_over_roll_centre_m=(30 - 20 * x) * IN), -1, +1, -1, -1),
-    "d": (lambda t, x: replace(t, fifth_wheel_over_roll_centre_m=(10 + 20 * x) * IN,
-                               cg_height_m=(32 - 20 * x) * IN), +1, +1, -1, -1),
-    "k0": (lambda t, x: replace(t, roll_stiffness_nm_per_rad=(90000 + 100000 * x) * IN * LBF
-                                * 180 / math.pi), +1, +1, -1, -1),
+    "q": (
+        lambda t, x: replace(
+            t,
+            roll_centre_height_m=(19 + 20 * x) * IN,
+            fifth_wheel_over_roll_centre_m=(30 - 20 * x) * IN,
+        ),
+        -1,
+        +1,
+        -1,
+        -1,
+    ),
+    "d": (
+        lambda t, x: replace(
+            t, fifth_wheel_over_roll_centre_m=(10 + 20 * x) * IN, cg_height_m=(32 - 20 * x) * IN
+        ),
+        +1,
+        +1,
+        -1,
+        -1,
+    ),
+    "k0": (
+        lambda t, x: replace(
+            t, roll_stiffness_nm_per_rad=(90000 + 100000 * x) * IN * LBF * 180 / math.pi
+        ),
+        +1,
+        +1,
+        -1,
+        -1,
+    ),
     "h": (lambda t, x: replace(t, cg_height_m=(12 + 20 * x) * IN), -1, -1, +1, +1),
     "a": (lambda t, x: replace(t, cg_long_m=(143 + 200 * x) * IN), +1, +1, +1, +1),
     "t": (lambda t, x: replace(t, cg_lat_m=(-10 + 20 * x) * IN), +1, +1, -1, -1),
@@ -248,8 +280,10 @@ def test_table_4_1_importance_on_liftoff_speed(unloaded, loaded):
     Measured on the unloaded trailer's liftoff speed over the Appendix ranges (for the loaded
     trailer the thesis itself notes the fore-aft curves are "less flat").
     """
-    rel = {k: abs(_sweep(unloaded, SWEEPS[k][0])[0]) / _sweep(unloaded, SWEEPS[k][0])[2]
-           for k in SWEEPS}
+    rel = {
+        k: abs(_sweep(unloaded, SWEEPS[k][0])[0]) / _sweep(unloaded, SWEEPS[k][0])[2]
+        for k in SWEEPS
+    }
     for high in ("T", "h", "t"):
         for low in ("d", "a"):
             assert rel[high] > rel[low]
@@ -274,11 +308,16 @@ HUNG_TRENDS = {
 def test_hung_cargo_trends_of_chapter_5(name):
     base = load_trailer("thesis-hung-cargo")
     fld, lo, hi, radius, dv, dp, ds, da = HUNG_TRENDS[name]
-    pts = [liftoff(replace(base, hung_cargos=(replace(base.hung_cargos[0], **{fld: x}),)),
-                   radius) for x in (lo, hi)]
-    diffs = (pts[1].speed_mps - pts[0].speed_mps, pts[1].roll_rad - pts[0].roll_rad,
-             pts[1].cargos[0].swing_rad - pts[0].cargos[0].swing_rad,
-             pts[1].cargos[0].azimuth_rad - pts[0].cargos[0].azimuth_rad)
+    pts = [
+        liftoff(replace(base, hung_cargos=(replace(base.hung_cargos[0], **{fld: x}),)), radius)
+        for x in (lo, hi)
+    ]
+    diffs = (
+        pts[1].speed_mps - pts[0].speed_mps,
+        pts[1].roll_rad - pts[0].roll_rad,
+        pts[1].cargos[0].swing_rad - pts[0].cargos[0].swing_rad,
+        pts[1].cargos[0].azimuth_rad - pts[0].cargos[0].azimuth_rad,
+    )
     for want, got in zip((dv, dp, ds, da), diffs, strict=True):
         if want:
             assert np.sign(got) == want
@@ -307,12 +346,21 @@ def test_several_hung_cargos_superpose_consistently():
     assert_allclose(b.swing_rad[1], a.swing_rad[0], rtol=1e-12)
 
 
-@given(k0_scale=st.floats(0.6, 3.0), h=st.floats(-0.3, 1.2), weight_scale=st.floats(0.2, 1.5),
-       radius=st.floats(12.0, 5000.0), side=st.sampled_from(["left", "right"]))
+@given(
+    k0_scale=st.floats(0.6, 3.0),
+    h=st.floats(-0.3, 1.2),
+    weight_scale=st.floats(0.2, 1.5),
+    radius=st.floats(12.0, 5000.0),
+    side=st.sampled_from(["left", "right"]),
+)
 def test_solver_converges_over_a_wide_family(k0_scale, h, weight_scale, radius, side):
     base = load_trailer("thesis-loaded")
-    tr = replace(base, roll_stiffness_nm_per_rad=base.roll_stiffness_nm_per_rad * k0_scale,
-                 cg_height_m=h, box_weight_n=base.box_weight_n * weight_scale)
+    tr = replace(
+        base,
+        roll_stiffness_nm_per_rad=base.roll_stiffness_nm_per_rad * k0_scale,
+        cg_height_m=h,
+        box_weight_n=base.box_weight_n * weight_scale,
+    )
     p = liftoff(tr, radius, side)
     assert p.converged, p
     res = residuals(tr, p.roll_rad, p.lateral_accel_mps2, 1 / radius, 1 if side == "left" else -1)
@@ -320,21 +368,34 @@ def test_solver_converges_over_a_wide_family(k0_scale, h, weight_scale, radius, 
     assert abs(load) < 1e-6 * tr.total_weight_n
 
 
-@given(psi=st.floats(-0.6, 0.6), accel=st.floats(0.0, 12.0), radius=st.floats(6.2, 1e5),
-       side=st.sampled_from([1, -1]), t=st.floats(-0.4, 0.4))
+@given(
+    psi=st.floats(-0.6, 0.6),
+    accel=st.floats(0.0, 12.0),
+    radius=st.floats(6.2, 1e5),
+    side=st.sampled_from([1, -1]),
+    t=st.floats(-0.4, 0.4),
+)
 def test_trigonometric_reduction_is_exact(psi, accel, radius, side, t):
     """liftoff_model.reduced: the fitted polynomials reproduce (3.19)-(3.20) to rounding."""
     from liftoff_model.reduced import reduce_model
 
-    tr = replace(load_trailer("thesis-loaded"), cg_lat_m=t,
-                 box_inertia_kgm2=((34789.0, 120.0, -800.0), (120.0, 547120.0, 300.0),
-                                   (-800.0, 300.0, 547120.0)))
+    tr = replace(
+        load_trailer("thesis-loaded"),
+        cg_lat_m=t,
+        box_inertia_kgm2=(
+            (34789.0, 120.0, -800.0),
+            (120.0, 547120.0, 300.0),
+            (-800.0, 300.0, 547120.0),
+        ),
+    )
     model = reduce_model(tr, side)
     w2, lat = model.path(accel, 1 / radius)
     parts = model.parts(side * psi)
     direct = residuals(tr, psi, accel, 1 / radius, side)
-    scale = 1e-12 * (tr.total_weight_n * tr.kingpin_to_roll_centre_m * tr.track_width_m
-                     + tr.roll_stiffness_nm_per_rad * tr.kingpin_to_roll_centre_m)
+    scale = 1e-12 * (
+        tr.total_weight_n * tr.kingpin_to_roll_centre_m * tr.track_width_m
+        + tr.roll_stiffness_nm_per_rad * tr.kingpin_to_roll_centre_m
+    )
     for e, value in enumerate((direct.roll, direct.lift)):
         reduced = parts[e, 0] + parts[e, 1] * w2 + parts[e, 2] * lat
         assert abs(reduced - value) <= scale

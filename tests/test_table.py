@@ -72,8 +72,11 @@ def test_expected_roll_matches_direct_steady_solve(table):
         side = int(rng.choice([1, -1]))
         frac = rng.uniform(0, 1.2)
         a = frac * table.lookup(side / radius).lateral_accel_mps2
-        exact = float(solve_steady(table.trailer, lateral_accel_mps2=a, curvature_per_m=1 / radius,
-                                   direction=side).roll_rad)
+        exact = float(
+            solve_steady(
+                table.trailer, lateral_accel_mps2=a, curvature_per_m=1 / radius, direction=side
+            ).roll_rad
+        )
         assert_allclose(table.expected_roll_rad(side / radius, a), side * exact, atol=1e-5)
 
 
@@ -83,8 +86,14 @@ def test_save_load_exact(table, tmp_path):
     back = load_table(path)
     assert back.trailer == table.trailer and back.model_version == MODEL_VERSION
     for a, b in ((back.left, table.left), (back.right, table.right)):
-        for name in ("lateral_accel_mps2", "roll_rad", "status", "swing_rad", "azimuth_rad",
-                     "steady_roll_rad"):
+        for name in (
+            "lateral_accel_mps2",
+            "roll_rad",
+            "status",
+            "swing_rad",
+            "azimuth_rad",
+            "steady_roll_rad",
+        ):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     doc = json.loads(path.read_text())
     doc["model_version"] = "something-else/0"
@@ -101,8 +110,14 @@ def test_cli_json_rows_and_table_file(tmp_path, capsys):
     assert main(["--trailer", "thesis-hung-cargo", "--format", "json", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
     row = doc["rows"][5]
-    for key in ("radius_m", "direction", "liftoff_speed_mps", "liftoff_roll_deg",
-                "lateral_accel_g", "converged"):
+    for key in (
+        "radius_m",
+        "direction",
+        "liftoff_speed_mps",
+        "liftoff_roll_deg",
+        "lateral_accel_g",
+        "converged",
+    ):
         assert key in row
     assert row["cargos"][0].keys() == {"swing_deg", "azimuth_deg"}
     assert {r["direction"] for r in doc["rows"]} == {"left", "right"}
@@ -115,8 +130,7 @@ def test_cli_radius_text_and_csv(capsys):
     assert main(["--radius", "1000", "--direction", "left", "--trailer", "thesis-unloaded"]) == 0
     text = capsys.readouterr().out
     assert "72.988" in text and "1.5085" in text
-    assert main(["--radius", "100", "--radius", "1000", "--format", "csv",
-                 "--set", "T=62in"]) == 0
+    assert main(["--radius", "100", "--radius", "1000", "--format", "csv", "--set", "T=62in"]) == 0
     rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
     assert len(rows) == 4 and rows[0]["direction"] == "left"
     exact = solve_liftoff(load_trailer("thesis-loaded", ["T=62in"]), radius_m=[100.0])
@@ -130,16 +144,23 @@ def test_cli_radius_table_is_not_a_node_table(tmp_path):
         load_table(out)
 
 
-@pytest.mark.parametrize(("args", "needle"), [
-    (["--set", "W_C=-1lbf"], "box_weight (W_C)"),
-    (["--radius", "5"], "must be at least L/2"),
-    (["--trailer", "nope"], "not a preset"),
-    (["--set", "bogus=1m"], "unknown key 'bogus'"),
-    (["--log-radii", "1:2"], "RMIN:RMAX:N"),
-])
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--set", "W_C=-1lbf"], "box_weight (W_C)"),
+        (["--radius", "5"], "must be at least L/2"),
+        (["--trailer", "nope"], "not a preset"),
+        (["--set", "bogus=1m"], "unknown key 'bogus'"),
+        (["--log-radii", "1:2"], "RMIN:RMAX:N"),
+    ],
+)
 def test_cli_user_errors_exit_2_without_traceback(args, needle):
-    proc = subprocess.run([sys.executable, "-m", "liftoff_model.cli", *args],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "liftoff_model.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert needle in proc.stderr and "Traceback" not in proc.stderr
     assert proc.stderr.count("\n") == 1
