@@ -1,0 +1,346 @@
+"""The pure monitor core (no ROS): levels, margins, fail-safe input handling, properties."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
+from liftoff_model import build_table, liftoff, load_trailer
+from liftoff_warning.monitor import Evaluation, Level, LiftoffMonitor, MonitorParams
+
+
+@pytest.fixture(scope="module")
+def table():
+    return build_table(load_trailer("thesis-loaded"))
+
+
+def steady(
+    table, radius, frac, side=1, seconds=5.0, roll="expected", dt=0.01, params=None
+) -> tuple[LiftoffMonitor, Evaluation]:
+    """Drive a steady turn at ``frac`` of the liftoff speed; roll = model's steady roll."""
+    mon = LiftoffMonitor(table, params)
+    v = frac * table.lookup(side / radius).speed_mps
+    w = side * v / radius
+    phi = table.expected_roll_rad(side / radius, v * v / radius) if roll == "expected" else roll
+    t, ev = 0.0, None
+    for _ in range(int(seconds / dt)):
+        t += dt
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t + 0.002, w, phi)
+    assert ev is not None
+    return mon, ev
+
+
+@pytest.mark.parametrize("side", [1, -1])
+@pytest.mark.parametrize(
+    ("frac", "level"),
+    [
+        (0.0, Level.OK),
+        (0.5, Level.OK),
+        (0.65, Level.OK),
+        (0.75, Level.ADVISORY),
+        (0.83, Level.WARNING),
+        (0.9, Level.CRITICAL),
+        (1.05, Level.CRITICAL),
+    ],
+)
+def test_steady_turn_levels(table, side, frac, level):
+    _, ev = steady(table, 120.0, frac, side)
+    assert ev.valid and ev.level == level, ev.reason
+    if frac > 0:
+        assert_allclose(ev.speed_ratio, frac, rtol=1e-6)
+        assert ev.turn_direction == side
+        assert math.copysign(1, ev.curvature_per_m) == side
+        assert math.copysign(1, ev.path_radius_m) == side
+
+
+def test_margins_match_direct_solve(table):
+    radius, frac = 250.0, 0.6
+    _, ev = steady(table, radius, frac, side=-1)
+    exact = liftoff(table.trailer, radius, "right")
+    assert_allclose(ev.liftoff_speed_mps, exact.speed_mps, rtol=1e-6)
+    assert_allclose(abs(ev.path_radius_m), radius, rtol=1e-9)
+    assert_allclose(ev.liftoff_roll_rad, -exact.roll_rad, rtol=1e-6)  # outward roll is < 0
+    assert_allclose(ev.speed_margin_mps, exact.speed_mps * (1 - frac), rtol=1e-6)
+    assert_allclose(ev.lateral_accel_ratio, frac**2, rtol=1e-6)
+    assert_allclose(ev.roll_excess_rad, 0.0, atol=1e-7)
+    assert ev.time_to_liftoff_s == math.inf
+
+
+def test_straight_road_ok_with_infinite_margins(table):
+    mon = LiftoffMonitor(table)
+    t = 0.0
+    for _ in range(300):
+        t += 0.01
+        mon.on_speed(t, 25.0)
+        ev = mon.on_imu(t, 0.0, 0.0)
+    assert ev.valid and ev.level == Level.OK
+    assert ev.liftoff_speed_mps == math.inf and ev.speed_margin_mps == math.inf
+    assert ev.path_radius_m == math.inf and ev.turn_direction == 0 and ev.speed_ratio == 0
+    assert ev.time_to_liftoff_s == math.inf
+
+
+def test_standstill_and_creeping(table):
+    mon = LiftoffMonitor(table)
+    t = 0.0
+    for v in [0.0] * 50 + [0.3] * 50:
+        t += 0.01
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t, 0.2, 0.0)  # yaw rate while (nearly) stopped
+    assert ev.valid and ev.level == Level.OK and math.isfinite(ev.curvature_per_m)
+
+
+def test_waiting_for_inputs_then_valid(table):
+    mon = LiftoffMonitor(table)
+    ev = mon.on_speed(0.0, 10.0)
+    assert ev.level == Level.UNAVAILABLE and "waiting for input: yaw_rate, roll" in ev.reason
+    assert not ev.valid
+
+
+BAD = [
+    ("speed", math.nan, "speed: value is nan"),
+    ("speed", math.inf, "speed: value is inf"),
+    ("speed", 300.0, "speed: implausible value"),
+    ("speed", -20.0, "speed: implausible value"),
+    ("yaw_rate", math.nan, "yaw_rate: value is nan"),
+    ("yaw_rate", 9.0, "yaw_rate: implausible"),
+    ("roll", math.radians(80), "roll: implausible"),
+    ("roll", -math.inf, "roll: value is -inf"),
+]
+
+
+@pytest.mark.parametrize(("which", "value", "reason"), BAD)
+def test_bad_input_unavailable_then_recovers(table, which, value, reason):
+    mon, ev = steady(table, 100.0, 0.5, seconds=1.0)
+    t = ev.stamp_s + 0.01
+    feed = {
+        "speed": lambda t, x: mon.on_speed(t, x),
+        "yaw_rate": lambda t, x: mon.on_yaw_rate(t, x),
+        "roll": lambda t, x: mon.on_roll(t, x),
+    }
+    bad = feed[which](t, value)
+    assert bad.level == Level.UNAVAILABLE and not bad.valid and reason in bad.reason
+    good = {"speed": ev.speed_mps, "yaw_rate": ev.yaw_rate_rps, "roll": ev.roll_rad}
+    seen = []
+    for i in range(1, 6):
+        seen.append(feed[which](t + 0.01 * i, good[which]))
+    # recovery after `recovery_samples` good samples (3), never an OK in between
+    assert [e.level == Level.UNAVAILABLE for e in seen] == [True, True, False, False, False]
+    assert seen[-1].valid and seen[-1].level == Level.OK
+
+
+def test_out_of_order_and_duplicate_stamps(table):
+    mon, ev = steady(table, 100.0, 0.5, seconds=1.0)
+    t = ev.stamp_s
+    back = mon.on_speed(t - 0.5, 10.0)
+    assert back.level == Level.UNAVAILABLE and "speed: stamp went back 0.49" in back.reason
+    for i in range(1, 4):
+        mon.on_speed(t + 0.01 * i, ev.speed_mps)
+    dup = mon.on_speed(t + 0.03, ev.speed_mps)
+    assert dup.level == Level.UNAVAILABLE and "duplicated stamp" in dup.reason
+
+
+def test_stale_input_named(table):
+    mon, ev = steady(table, 100.0, 0.5, seconds=1.0)
+    t = ev.stamp_s
+    for i in range(1, 80):  # speed keeps coming, IMU went silent
+        e = mon.on_speed(t + 0.01 * i, ev.speed_mps)
+    assert (
+        e.level == Level.UNAVAILABLE and "yaw_rate stale" in e.reason and "roll stale" in e.reason
+    )
+    silent = mon.check(t + 10.0)
+    assert silent.level == Level.UNAVAILABLE and "speed stale" in silent.reason
+
+
+def test_clock_reset_restarts_cleanly(table):
+    mon, ev = steady(table, 100.0, 0.5, seconds=8.0)
+    t = 0.0
+    levels = []
+    for i in range(200):  # the stamps restart at zero (replay looped)
+        t = 0.01 * (i + 1)
+        mon.on_speed(t, ev.speed_mps)
+        levels.append(mon.on_imu(t, ev.yaw_rate_rps, ev.roll_rad).level)
+    assert mon.stats.clock_resets >= 1 and levels[-1] == Level.OK
+
+
+def test_hysteresis_no_flicker_at_threshold(table):
+    params = MonitorParams()
+    mon = LiftoffMonitor(table, params)
+    radius = 150.0
+    vl = table.lookup(1 / radius).speed_mps
+    t, changes = 0.0, 0
+    for i in range(2000):  # speed dithering +-1 % around the WARNING threshold
+        t += 0.01
+        v = vl * (params.warning_speed_ratio + 0.01 * (-1) ** i)
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t, v / radius, 0.0)
+        changes += ev.level_changed
+    assert changes <= 2  # UNAVAILABLE -> level once, maybe one step; no flicker
+
+
+def test_step_down_waits_for_hold_time(table):
+    mon, ev = steady(table, 100.0, 0.9, seconds=2.0)
+    assert ev.level == Level.CRITICAL
+    t, v = ev.stamp_s, 0.3 * ev.speed_mps
+    down_at = None
+    for i in range(1, 300):
+        mon.on_speed(t + 0.01 * i, v)
+        e = mon.on_imu(t + 0.01 * i, v / 100.0, 0.0)
+        if e.level < Level.CRITICAL and down_at is None:
+            down_at = e.stamp_s - t
+    assert down_at is not None and 1.0 <= down_at < 1.6
+
+
+def test_ttl_predicts_a_tightening_turn(table):
+    """Curvature growing at constant speed: time to liftoff ~ when v^2 kappa hits the limit."""
+    mon = LiftoffMonitor(table)
+    v = 15.0
+    a_lift = table.lookup(1 / 60.0).lateral_accel_mps2
+    kappa_lift = a_lift / v**2
+    kdot = kappa_lift / 10.0  # reaches liftoff curvature at t = 10 s
+    t, ev = 0.0, None
+    while t < 7.0:
+        t += 0.01
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t, v * kdot * t, 0.0)
+    assert ev is not None
+    # filters lag the curvature by ~tau; the prediction must be within ~0.5 s of the truth
+    assert_allclose(ev.time_to_liftoff_s, 10.0 - t, atol=0.6)
+    assert ev.level >= Level.WARNING and "liftoff predicted" in ev.reason
+
+
+def test_roll_well_above_model_raises_level(table):
+    radius, frac = 200.0, 0.5
+    _, ok = steady(table, radius, frac)
+    assert ok.level == Level.OK
+    heavy = 3.0 * ok.expected_roll_rad
+    _, ev = steady(table, radius, frac, roll=heavy, seconds=3.0)
+    assert ev.level >= Level.ADVISORY
+    assert "heavier or higher than configured" in ev.reason
+    assert_allclose(ev.roll_excess_rad, 2.0 * ok.expected_roll_rad, rtol=1e-3)
+    # The same in a right turn (outward roll is negative there).
+    _, ev_r = steady(table, radius, frac, side=-1, roll=-heavy, seconds=3.0)
+    assert ev_r.level >= Level.ADVISORY and "heavier" in ev_r.reason
+
+
+def test_roll_excess_needs_to_persist(table):
+    mon, ev = steady(table, 200.0, 0.5, seconds=2.0)
+    t = ev.stamp_s
+    for i in range(1, 30):  # 0.3 s of a roll spike: a transient, not a mis-configuration
+        mon.on_speed(t + 0.01 * i, ev.speed_mps)
+        e = mon.on_imu(t + 0.01 * i, ev.yaw_rate_rps, 1.8 * ev.expected_roll_rad)
+    assert e.level == Level.OK and "heavier" not in e.reason
+
+
+def test_parameter_validation_names_field():
+    with pytest.raises(ValueError, match=r"stale_timeout_s = -1.*allowed range"):
+        MonitorParams(stale_timeout_s=-1).validate()
+    with pytest.raises(ValueError, match="advisory_speed_ratio < warning_speed_ratio"):
+        MonitorParams(warning_speed_ratio=0.6).validate()
+    with pytest.raises(ValueError, match="advisory_ttl_s > warning_ttl_s"):
+        MonitorParams(warning_ttl_s=9.0).validate()
+
+
+def test_trailer_swap_at_run_time(table):
+    mon, ev = steady(table, 100.0, 0.5, seconds=1.0)
+    light = build_table(load_trailer("thesis-unloaded"))
+    mon.set_table(light)
+    e = mon.on_speed(ev.stamp_s + 0.01, ev.speed_mps)
+    assert_allclose(e.liftoff_speed_mps, light.lookup(1 / 100.0).speed_mps, rtol=1e-4)
+
+
+# -- properties (issue 5) -----------------------------------------------------------------
+_values = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-80, 80),
+    st.sampled_from([0.0, 1e-12, -1e-12, 1e-300, 5e-4, -5e-4]),
+)
+_sample = st.tuples(
+    st.sampled_from(["speed", "yaw_rate", "roll", "imu", "check"]),
+    st.one_of(
+        st.floats(0.0, 0.05), st.floats(-2.0, 0.0), st.floats(0.5, 30.0), st.just(0.0)
+    ),  # stamp step: normal, backwards, long gaps, duplicates
+    _values,
+    _values,
+)
+
+
+@given(st.lists(_sample, min_size=1, max_size=120))
+def test_arbitrary_input_sequences_never_lie(seq):
+    mon = LiftoffMonitor(build_table_cached())
+    t = 100.0
+    last_good = {"speed": -math.inf, "yaw_rate": -math.inf, "roll": -math.inf}
+    bad: dict[str, bool] = {"speed": True, "yaw_rate": True, "roll": True}
+    for kind, step, x, y in seq:
+        t += step
+        if kind == "speed":
+            ev = mon.on_speed(t, x)
+        elif kind == "yaw_rate":
+            ev = mon.on_yaw_rate(t, x)
+        elif kind == "roll":
+            ev = mon.on_roll(t, x)
+        elif kind == "imu":
+            ev = mon.on_imu(t, x, y)
+        else:
+            ev = mon.check(t)
+        status = mon.input_status()
+        for name in bad:
+            bad[name] = bool(status[name]["fault"]) or status[name]["received"] == 0
+            last_good[name] = status[name]["last_stamp_s"]
+        now = ev.stamp_s
+        stale = any(now - last_good[n] > mon.params.stale_timeout_s for n in bad)
+        if ev.valid:
+            margins = (
+                ev.speed_ratio,
+                ev.roll_ratio,
+                ev.speed_margin_mps,
+                ev.lateral_accel_ratio,
+                ev.expected_roll_rad,
+                ev.roll_excess_rad,
+                ev.time_to_liftoff_s,
+                ev.liftoff_speed_mps,
+                ev.speed_mps,
+                ev.curvature_per_m,
+            )
+            assert not any(math.isnan(m) for m in margins)
+            assert ev.level != Level.UNAVAILABLE
+        if any(bad.values()) or stale:
+            assert ev.level == Level.UNAVAILABLE and not ev.valid, ev
+        if ev.level == Level.OK:
+            assert ev.valid
+
+
+_TABLE = {}
+
+
+def build_table_cached():
+    if "t" not in _TABLE:
+        _TABLE["t"] = build_table(load_trailer("thesis-loaded"))
+    return _TABLE["t"]
+
+
+@given(
+    frac=st.floats(0.0, 1.2),
+    radius=st.floats(12.0, 800.0),  # keeps 1.3 x liftoff speed below the 70 m/s limit
+    side=st.sampled_from([1, -1]),
+)
+def test_steady_levels_are_monotone_in_speed(frac, radius, side):
+    table = build_table_cached()
+    _, low = steady(table, radius, frac, side, seconds=2.0)
+    _, high = steady(table, radius, min(frac + 0.1, 1.3), side, seconds=2.0)
+    assert low.valid and high.valid
+    assert high.level >= low.level
+
+
+def test_params_replace_validates(table):
+    mon = LiftoffMonitor(table)
+    with pytest.raises(ValueError):
+        mon.with_params(hold_time_s=-3.0)
+    p = mon.with_params(hold_time_s=0.0)
+    mon.set_params(p)
+    assert mon.params == replace(MonitorParams(), hold_time_s=0.0)
