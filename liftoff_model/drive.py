@@ -25,8 +25,9 @@ damper ``c theta_dot n`` at P beside the spring ``k`` of (3.12), (3.13) reads
 where ``f_roll`` is the steady (3.20) residual :func:`~liftoff_model.equations.residuals`
 ``.roll`` at the instantaneous lateral acceleration ``a = v^2 kappa`` and curvature ``kappa``
 and ``J_n = n . I_A n``.  ``J_n`` does not depend on ``theta``: ``I_A(theta) = R I_A^0 R^T``
-with ``R^T n = n``.  Sign check: at rest ``f_roll = -(L k0 - W_C (n_z a + n_x h) L/|AP|) theta
-+ O(theta^3)`` is negative for ``theta > 0``, so the spring is restoring (tested).
+with ``R^T n = n``, so it is evaluated once, upright.  Sign check: at rest ``f_roll =
+-L (k0 - W_C (n_z a + n_x h)) theta + O(theta^2)`` is negative for ``theta > 0``: the spring is
+restoring (tested).
 
 Signed road quantities: with the signed curvature ``kappa_s`` (> 0 left) and signed lateral
 acceleration ``a_s = v^2 kappa_s``, ``residuals(theta, a_s, kappa_s, +1)`` equals
@@ -42,21 +43,30 @@ roll stiffness about the axis at rest, ``k_net = -d(f_roll/|AP|)/d theta`` (spri
 box's gravity destabilisation).  Thesis presets: loaded ``k_net = 6.8e5 N m/rad``, ``J_n =
 5.6e4 kg m^2`` (0.56 Hz, ``c = 7.8e4 N m s/rad``); unloaded 1.3 Hz.
 
-Neglected terms (rigid box, A and P on the path, the thesis's kinematics (3.8)):
+The road's arc length ``s``, curvature and speed belong to the trailer as a whole, as in the
+thesis's single-circle kinematics (A, P and Q on one circle of radius ``1/kappa``, (3.29),
+(3.31)); read ``s`` as the road point abreast of the box's centre of gravity, so that the
+dominant mass sees ``v^2 kappa`` to first order in the curvature gradient.
+
+Neglected terms (rigid bodies, A and P on the path, kinematics (3.8)), with their size in the
+scenarios here:
 
 * rate-dependent gyroscopic/Coriolis terms ``Omega theta_dot`` (``Omega`` = yaw rate): about
   ``n`` they vanish at ``theta = 0`` for a box symmetric in its ``u1-u3`` plane and are
   ``O(Omega theta_dot theta) ~ 2e5 kg m^2 * 0.25 * 0.05 * 0.12 ~ 300 N m`` near liftoff in a
   loop ramp, <0.5 % of the spring moment; ``theta_dot^2`` terms vanish exactly about a fixed
-  axis;
+  axis.  In the wheel loads the ``theta_dot^2 r_AB . (n x I_A n)`` and ``Omega theta_dot``
+  terms are < 100 N (0.1 % of the static load) at the largest roll rate (0.07 rad/s);
 * tangential acceleration / pitch: a longitudinal inertial force has no moment about ``n`` at
   ``theta = 0`` (``O(n_z theta)`` otherwise); on the wheel loads it shifts load to the kingpin,
   about 600 N per wheel side per m/s^2 of braking for the loaded preset (<1 % of the static
-  load), and braking forces at the inner tyres are not modelled;
-* yaw-acceleration ``Omega_dot`` terms: the path curvature refers to the undercarriage (as in
-  (3.29)), whose chord midpoint lies 1.5 m from the box's centre of gravity, so the extra
-  lateral acceleration of C is ``~1.5 m * Omega_dot``, about 2 % of ``v^2 kappa`` in the
-  decreasing-radius spiral and far less elsewhere.
+  load); braking forces at the inner tyres are not modelled;
+* yaw acceleration ``Omega_dot``: its rotational part ``(I_C + I_Q) U3 Omega_dot`` in (3.11)
+  and (3.13) (``Omega_dot <= 0.09 rad/s^2`` in the loop ramp, 0.16 in the roundabout) is about
+  1.5 % of the lateral-acceleration roll moment in the ramp's spiral; including it delays the
+  loaded ``ramp-too-fast`` liftoff by 0.15 s (checked with an independent ``solve_ivp``
+  integration); its translational part is the curvature gradient along the trailer, absorbed
+  to first order by the choice of reference point above.
 
 Hung cargo (chapter 5) is not simulated dynamically: the cord would be a second degree of
 freedom; :func:`simulate` raises :class:`ValueError` for such a trailer.
@@ -93,6 +103,7 @@ import numpy as np
 
 from .config import load_trailer
 from .equations import residuals
+from .reduced import reduce_model
 from .solve import Status, solve_liftoff, solve_steady, static_roll_rad
 from .trailer import Trailer
 
@@ -326,46 +337,108 @@ class SpeedProfile:
     jerk_mps3: float = 4.0
 
 
-def _kinematics(
-    profile: SpeedProfile, h: float, n: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Arc length, speed and longitudinal acceleration on the grid ``k h``, ``k = 0..n``.
+def _poly_root(coeffs: tuple[float, ...], limit: float) -> float:
+    """Smallest real root in ``(0, limit]`` of a polynomial (highest power first), or inf."""
+    c = np.trim_zeros(np.array(coeffs, dtype=float), "f")
+    if c.size < 2:
+        return math.inf
+    roots = np.roots(c)
+    scale = max(1.0, float(np.max(np.abs(roots)))) if roots.size else 1.0
+    real = roots[np.abs(roots.imag) <= 1e-9 * scale].real
+    real = real[(real > 1e-12) & (real <= limit)]
+    return float(real.min()) if real.size else math.inf
 
-    Acceleration is piecewise constant per interval (jerk-limited); ``s`` and ``v`` are
-    integrated exactly for it.
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Exact piecewise-constant-jerk motion along the road (knots of :func:`kinematics`)."""
+
+    t_s: np.ndarray
+    """Knot times (s)."""
+    s_m: np.ndarray
+    """Arc length at the knots (m)."""
+    v_mps: np.ndarray
+    """Speed at the knots (m/s)."""
+    a_mps2: np.ndarray
+    """Longitudinal acceleration just after the knots (m/s^2)."""
+    j_mps3: np.ndarray
+    """Jerk from each knot to the next (m/s^3)."""
+
+    def __call__(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arc length (m), speed (m/s) and acceleration (m/s^2) at times ``t`` (s)."""
+        t = np.asarray(t, dtype=float)
+        i = np.clip(np.searchsorted(self.t_s, t, side="right") - 1, 0, self.t_s.size - 1)
+        tau = t - self.t_s[i]
+        a0, j = self.a_mps2[i], self.j_mps3[i]
+        v = self.v_mps[i] + a0 * tau + 0.5 * j * tau**2
+        s = self.s_m[i] + self.v_mps[i] * tau + 0.5 * a0 * tau**2 + j * tau**3 / 6.0
+        return s, v, a0 + j * tau
+
+
+def kinematics(profile: SpeedProfile, duration_s: float) -> Kinematics:
+    """Integrate a speed profile exactly: jerk-limited acceleration, event-located triggers.
+
+    Each speed change ramps its acceleration at ``profile.jerk_mps3``, holds it, and stops
+    (acceleration back to zero at once) the instant the target speed is reached.  Triggers
+    on arc length are located exactly (cubic roots), so the motion does not depend on any
+    time step.
     """
-    s_out = np.empty(n + 1)
-    v_out = np.empty(n + 1)
-    a_out = np.empty(n + 1)
-    s, v, a = 0.0, float(profile.initial_mps), 0.0
+    jerk = profile.jerk_mps3
+    if not jerk > 0:
+        raise ValueError("jerk_mps3 must be > 0")
+    t, s, v, a = 0.0, 0.0, float(profile.initial_mps), 0.0
     pending = list(profile.changes)
     active: SpeedChange | None = None
-    max_da = profile.jerk_mps3 * h
-    for k in range(n + 1):
-        t = k * h
+    knots: list[tuple[float, float, float, float, float]] = []
+    while True:
         while pending and pending[0].triggered(t, s):
             active = pending.pop(0)
-        s_out[k], v_out[k] = s, v
+        if active is not None and v == active.target_mps and a == 0.0:
+            active = None
         a_cmd = 0.0
         if active is not None and (active.target_mps - v) * active.accel_mps2 > 0:
             a_cmd = active.accel_mps2
-        a += min(max(a_cmd - a, -max_da), max_da)
-        v_new = v + a * h
-        a_step = a
-        if (
-            active is not None
-            and v != active.target_mps
-            and (active.target_mps - v) * (active.target_mps - v_new) <= 0
-        ):
-            v_new = active.target_mps  # target reached within this interval: cruise
-            a_step = (v_new - v) / h
-            a = 0.0
-        if v_new < 0.0:
-            v_new, a_step, a = 0.0, -v / h, 0.0
-        a_out[k] = a_step
-        s += 0.5 * (v + v_new) * h
-        v = v_new
-    return s_out, v_out, a_out
+        j = 0.0 if a == a_cmd else math.copysign(jerk, a_cmd - a)
+        horizon = duration_s + 1.0 - t
+        events = [(horizon, "end")]
+        if j:
+            events.append(((a_cmd - a) / j, "ramp"))
+        if pending:
+            nxt = pending[0]
+            if nxt.at_time_s is not None:
+                events.append((max(nxt.at_time_s - t, 0.0), "trigger"))
+            else:
+                assert nxt.at_arc_length_m is not None
+                cubic = (j / 6.0, 0.5 * a, v, s - nxt.at_arc_length_m)
+                events.append((_poly_root(cubic, horizon), "trigger"))
+        if active is not None and (a or j):
+            events.append((_poly_root((0.5 * j, a, v - active.target_mps), horizon), "target"))
+        if a < 0 or j < 0:
+            events.append((_poly_root((0.5 * j, a, v), horizon), "stop"))
+        tau, kind = min(events)
+        knots.append((t, s, v, a, j))
+        if kind == "end":
+            break
+        s += v * tau + 0.5 * a * tau**2 + j * tau**3 / 6.0
+        v += a * tau + 0.5 * j * tau**2
+        a += j * tau
+        t += tau
+        if kind == "ramp":
+            a = a_cmd
+        elif kind == "trigger":  # land exactly on it, so rounding cannot skip it
+            nxt = pending[0]
+            if nxt.at_arc_length_m is not None:
+                s = max(s, nxt.at_arc_length_m)
+            else:
+                assert nxt.at_time_s is not None
+                t = max(t, nxt.at_time_s)
+        elif kind == "target":
+            assert active is not None
+            v, a, active = active.target_mps, 0.0, None
+        elif kind == "stop":
+            v, a = 0.0, 0.0
+    cols = np.array(knots).T
+    return Kinematics(*(np.ascontiguousarray(c) for c in cols))
 
 
 # ======================================================================================
@@ -409,14 +482,15 @@ def _kmh(v: float) -> float:
 
 
 def _ramp_road() -> Road:
-    # Cloverleaf loop ramp: deceleration lane, entry clothoid, decreasing-radius spiral
-    # 250 m -> 50 m, tight arc, exit clothoid, merge.  Heading: 0.16 + 2.41 + 1.8 + 0.6 rad.
+    # Cloverleaf loop ramp turning 270 deg: deceleration lane, entry clothoid, decreasing-
+    # radius spiral 250 m -> 50 m, tight arc, exit clothoid (ends at 577 m), merge lane.
+    # Heading: 0.16 + ln(5) * 150 / 200 + 137 / 50 + 0.6 = 4.71 rad.
     return Road(
         (
             straight(150.0),
             clothoid(80.0, 0.0, 1.0 / 250.0),
             spiral(150.0, 250.0, 50.0),
-            arc(50.0, 90.0),
+            arc(50.0, 137.0),
             clothoid(60.0, 1.0 / 50.0, 0.0),
             straight(300.0),
         )
@@ -453,10 +527,10 @@ def _build_scenarios() -> dict[str, ScenarioSpec]:
                 _kmh(80.0),
                 (
                     SpeedChange(-1.2, _kmh(40.0), at_arc_length_m=260.0),
-                    SpeedChange(0.8, _kmh(70.0), at_arc_length_m=530.0),
+                    SpeedChange(0.8, _kmh(70.0), at_arc_length_m=577.0),
                 ),
             ),
-            duration_s=40.0,
+            duration_s=45.0,
             benign_ratio_limit=None,
         ),
         ScenarioSpec(
@@ -470,7 +544,7 @@ def _build_scenarios() -> dict[str, ScenarioSpec]:
                 _kmh(80.0),
                 (
                     SpeedChange(-2.0, _kmh(30.0), at_arc_length_m=0.0),
-                    SpeedChange(1.0, _kmh(70.0), at_arc_length_m=530.0),
+                    SpeedChange(1.0, _kmh(70.0), at_arc_length_m=577.0),
                 ),
             ),
             duration_s=75.0,
@@ -747,8 +821,16 @@ def _rotate(n: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _basis(theta: np.ndarray) -> np.ndarray:
+    """``(1, cos, sin, cos 2theta, sin 2theta, theta)``, the basis of :mod:`.reduced`."""
     return np.stack(
-        [np.ones_like(theta), np.cos(theta), np.sin(theta), np.cos(2 * theta), np.sin(2 * theta)],
+        [
+            np.ones_like(theta),
+            np.cos(theta),
+            np.sin(theta),
+            np.cos(2 * theta),
+            np.sin(2 * theta),
+            theta,
+        ],
         axis=-1,
     )
 
@@ -777,9 +859,9 @@ class RollDynamics:
     """``zeta`` (-)."""
     damping_nms_per_rad: float
     """``c = 2 zeta sqrt(k_net J_n)`` (N m s/rad)."""
-    _coef0: np.ndarray
-    _coef_w2: np.ndarray
-    _coef_lat: np.ndarray
+    roll_coefficients: np.ndarray
+    """(3.20) as ``(static, per omega^2, per lateral term) x basis`` (3, 6), from
+    :func:`~liftoff_model.reduced.reduce_model` for ``side = +1``."""
 
     @property
     def natural_frequency_hz(self) -> float:
@@ -793,24 +875,23 @@ class RollDynamics:
         return np.real(residuals(self.trailer, theta, accel_s, kappa_s, 1).roll)
 
     def coefficients(self, accel_s: np.ndarray, kappa_s: np.ndarray) -> np.ndarray:
-        """Coefficients ``C`` with ``f_roll = -L k0 theta + C . (1, cos, sin, cos2, sin2)``.
+        """``C`` (..., 6) with ``f_roll = C . (1, cos, sin, cos 2theta, sin 2theta, theta)``.
 
-        (3.20) is, apart from the spring, a quadratic form in ``(1, cos theta, sin theta)``
-        with coefficients affine in ``omega^2 = a kappa`` and the lateral term
-        ``a sqrt(1 - (kappa L/2)^2)``; the fit in :func:`roll_dynamics` is exact and checked.
+        (3.20) is exactly such a trigonometric polynomial, affine in ``omega^2 = a kappa`` and
+        the lateral term ``a sqrt(1 - (kappa L/2)^2)`` (:mod:`liftoff_model.reduced`); with
+        signed ``a_s``, ``kappa_s`` and ``side = +1`` one set covers both turn directions.
         """
         accel_s = np.asarray(accel_s, float)
         kappa_s = np.asarray(kappa_s, float)
         half = 0.5 * self.trailer.kingpin_to_roll_centre_m
         w2 = accel_s * kappa_s
         lat = accel_s * np.sqrt(1.0 - (kappa_s * half) ** 2)
-        return self._coef0 + w2[..., None] * self._coef_w2 + lat[..., None] * self._coef_lat
+        c = self.roll_coefficients
+        return c[0] + w2[..., None] * c[1] + lat[..., None] * c[2]
 
     def roll_moment_fast(self, theta: np.ndarray, coef: np.ndarray) -> np.ndarray:
-        """``f_roll`` from :meth:`coefficients` (N m^2)."""
-        theta = np.asarray(theta, float)
-        spring = self.trailer.kingpin_to_roll_centre_m * self.trailer.roll_stiffness_nm_per_rad
-        return -spring * theta + np.sum(coef * _basis(theta), axis=-1)
+        """``f_roll`` from :meth:`coefficients` (N m^2), as integrated by RK4."""
+        return np.sum(coef * _basis(np.asarray(theta, float)), axis=-1)
 
     def roll_accel(
         self, theta: np.ndarray, theta_dot: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray
@@ -879,24 +960,6 @@ def roll_dynamics(trailer: Trailer, damping_ratio: float = DEFAULT_DAMPING_RATIO
     if not k_net > 0:
         raise ValueError("trailer has no stable upright roll equilibrium")
 
-    # Exact decomposition of f_roll + L k0 theta over (1, cos, sin, cos 2, sin 2).
-    th = np.linspace(-0.8, 0.8, 17)
-    basis = _basis(th)
-    spring = -L * tr.roll_stiffness_nm_per_rad * th
-
-    def fit(a: float, k: float) -> np.ndarray:
-        f = np.real(residuals(tr, th, a, k, 1).roll) - spring
-        coef, *_ = np.linalg.lstsq(basis, f, rcond=None)
-        err = np.max(np.abs(basis @ coef - f))
-        if err > 1e-9 * max(1.0, float(np.max(np.abs(f)))):  # pragma: no cover - guard
-            raise RuntimeError(f"roll equation is not a trigonometric quadratic ({err:g})")
-        return coef
-
-    k1 = 0.05
-    c0 = fit(0.0, 0.0)
-    c_lat = fit(1.0, 0.0) - c0
-    lat1 = math.sqrt(1.0 - (k1 * 0.5 * L) ** 2)
-    c_w2 = (fit(1.0, k1) - c0 - lat1 * c_lat) / k1
     c = 2.0 * damping_ratio * math.sqrt(k_net * j_n)
     return RollDynamics(
         trailer=tr,
@@ -908,9 +971,7 @@ def roll_dynamics(trailer: Trailer, damping_ratio: float = DEFAULT_DAMPING_RATIO
         static_roll_rad=psi0,
         damping_ratio=damping_ratio,
         damping_nms_per_rad=c,
-        _coef0=c0,
-        _coef_w2=c_w2,
-        _coef_lat=c_lat,
+        roll_coefficients=reduce_model(tr, 1).coef[0].copy(),
     )
 
 
@@ -926,7 +987,6 @@ def _integrate_rk4(
     every RK4 stage uses the road and speed at its own time.  Pure-float inner loop.
     """
     scale = 1.0 / (model.ap_length_m * model.inertia_about_axis_kgm2)
-    ks = model.trailer.kingpin_to_roll_centre_m * model.trailer.roll_stiffness_nm_per_rad * scale
     cd = model.damping_nms_per_rad / model.inertia_about_axis_kgm2
     rows = [tuple(r) for r in (coef_half * scale).tolist()]
     n = (len(rows) - 1) // 2
@@ -945,7 +1005,7 @@ def _integrate_rk4(
             + c[2] * sn
             + c[3] * (cs * cs - sn * sn)
             + c[4] * 2.0 * sn * cs
-            - ks * x
+            + c[5] * x
             - cd * w
         )
 
@@ -1117,7 +1177,9 @@ def simulate(
     truth_stride = _stride(TRUTH_RATE_HZ, dt)
 
     # Prescribed motion on the half-step grid (RK4 stages), exact piecewise kinematics.
-    s_half, v_half, ax_half = _kinematics(spec.speed, 0.5 * dt, 2 * n)
+    s_half, v_half, ax_half = kinematics(spec.speed, spec.duration_s)(
+        np.arange(2 * n + 1) * (0.5 * dt)
+    )
     k_half = road.curvature(s_half)
     if np.any(np.abs(k_half) > 2.0 / tr.kingpin_to_roll_centre_m):
         raise ValueError("road radius below L/2: eq. (3.29) has no geometry")
