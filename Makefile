@@ -20,13 +20,13 @@ all: test
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requirements/build.txt \
+$(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requirements/build.txt requirements/lock.txt \
 		msg_schemas/pyproject.toml msg_schemas/CMakeLists.txt msg_schemas/package.xml \
 		msg_schemas/cmake/ros_prefixes.py $(wildcard msg_schemas/msg/*.msg) $(wildcard msg_schemas/ros2_run/*)
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (the ROS 2 Jazzy wheels need CPython 3.11)"; exit 2; }
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade "pip==26.3" "setuptools==80.9.0" "wheel==0.45.1"
-	$(BIN)/python -m pip install -q -r requirements/runtime.txt -r requirements/dev.txt -r requirements/build.txt
+	$(BIN)/python -m pip install -q -c requirements/lock.txt -r requirements/runtime.txt -r requirements/dev.txt -r requirements/build.txt
 	$(BIN)/python -m pip install -q --no-build-isolation ./msg_schemas
 	$(BIN)/python -m pip install -q --no-build-isolation --no-deps -e .
 	touch $(STAMP)
