@@ -103,7 +103,7 @@ import numpy as np
 
 from .config import load_trailer
 from .equations import residuals
-from .reduced import reduce_model
+from .reduced import basis, reduce_model
 from .solve import Status, solve_liftoff, solve_steady, static_roll_rad
 from .trailer import Trailer
 
@@ -820,21 +820,6 @@ def _rotate(n: np.ndarray, theta: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v * c + nxv * s + n.reshape((3,) + (1,) * (v.ndim - 1)) * ndv * (1.0 - c)
 
 
-def _basis(theta: np.ndarray) -> np.ndarray:
-    """``(1, cos, sin, cos 2theta, sin 2theta, theta)``, the basis of :mod:`.reduced`."""
-    return np.stack(
-        [
-            np.ones_like(theta),
-            np.cos(theta),
-            np.sin(theta),
-            np.cos(2 * theta),
-            np.sin(2 * theta),
-            theta,
-        ],
-        axis=-1,
-    )
-
-
 @dataclass(frozen=True)
 class RollDynamics:
     """Roll-about-the-A-P-axis model of one trailer (see the module docstring).
@@ -891,7 +876,7 @@ class RollDynamics:
 
     def roll_moment_fast(self, theta: np.ndarray, coef: np.ndarray) -> np.ndarray:
         """``f_roll`` from :meth:`coefficients` (N m^2), as integrated by RK4."""
-        return np.sum(coef * _basis(np.asarray(theta, float)), axis=-1)
+        return np.sum(coef * np.stack(basis(np.asarray(theta, float)), axis=-1), axis=-1)
 
     def roll_accel(
         self, theta: np.ndarray, theta_dot: np.ndarray, accel_s: np.ndarray, kappa_s: np.ndarray

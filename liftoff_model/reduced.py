@@ -31,7 +31,8 @@ _N_SAMPLES = 24
 _FIT_TOL = 1e-11
 
 
-def _basis(theta: Array) -> tuple[Array, ...]:
+def basis(theta: Array) -> tuple[Array, ...]:
+    """``(1, cos, sin, cos 2theta, sin 2theta, theta)``: the functions of the reduction."""
     return (
         np.ones_like(theta),
         np.cos(theta),
@@ -67,7 +68,7 @@ class ReducedModel:
 
     def parts(self, theta: Array, derivative: bool = False) -> np.ndarray:
         """Values (or theta-derivatives) of the six polynomials, shape (2, 3, ...)."""
-        b = _dbasis(theta) if derivative else _basis(theta)
+        b = _dbasis(theta) if derivative else basis(theta)
         return np.einsum("epk,k...->ep...", self.coef, np.asarray(b))
 
     def path(self, accel: Array, kappa: Array) -> tuple[Array, Array]:
@@ -87,7 +88,7 @@ def reduce_model(trailer: Trailer, side: int) -> ReducedModel:
     if trailer.hung_cargos:
         raise ValueError("the reduction holds for fixed cargo only")
     theta = np.linspace(-np.pi, np.pi, _N_SAMPLES, endpoint=False)
-    design = np.stack(_basis(theta), axis=1)
+    design = np.stack(basis(theta), axis=1)
     coef = np.empty((2, 3, 6))
     for part, (w2, lat) in enumerate(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))):
         res = residuals_w(trailer, side * theta, w2, lat, side)
