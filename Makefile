@@ -49,7 +49,7 @@ pytest: venv
 test: lint typecheck pytest
 
 bench: venv
-	$(BIN)/python -m benchmarks.bench_model
+	$(BIN)/python -m benchmarks
 
 bags: venv
 	$(BIN)/liftoff-make-bags bags/
