@@ -11,6 +11,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= $(shell echo $$(( ($$$$ % 200) + 10 )))
 export ROS_LOG_DIR ?= $(CURDIR)/out/ros_log
 export AMENT_PREFIX_PATH := $(abspath $(VENV))
+export FASTRTPS_DEFAULT_PROFILES_FILE ?= $(CURDIR)/tests/fastdds_profile.xml
 # Never let a caller's ROS bootstrap variables leak into our venv's interpreters.
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 

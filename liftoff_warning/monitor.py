@@ -317,7 +317,7 @@ class LiftoffMonitor:
         """Periodic evaluation at ``now_s`` without a new sample (staleness, heartbeat)."""
         if math.isfinite(now_s) and now_s > self._now:
             self._now = now_s
-        return self._evaluate(self._now, sample=False)
+        return self._evaluate(self._now)
 
     def _limits(self, name: str) -> tuple[float, float]:
         p = self.params
@@ -345,7 +345,9 @@ class LiftoffMonitor:
             inp.backwards_run += 1
             if back > p.max_clock_jump_s and inp.backwards_run >= p.recovery_samples:
                 self.stats.clock_resets += 1
+                prev = self._level  # kept so the drop to UNAVAILABLE is reported as a change
                 self._reset_state()  # the clock restarted (e.g. a replay looped): start anew
+                self._level = prev
                 self._accept(name, stamp, value)
                 return
             what = "duplicated stamp" if back == 0 else f"stamp went back {back:.3f} s"
@@ -416,7 +418,7 @@ class LiftoffMonitor:
             problems.append("warming up")
         return "; ".join(problems)
 
-    def _evaluate(self, now: float, sample: bool = True) -> Evaluation:
+    def _evaluate(self, now: float) -> Evaluation:
         self.stats.evaluations += 1
         now = max(now, self._now) if math.isfinite(self._now) else now
         why = self._unavailable_reason(now)

@@ -19,6 +19,10 @@ os.environ["ROS_DOMAIN_ID"] = os.environ.get(
     "LIFTOFF_TEST_DOMAIN_ID", str(10 + (os.getpid() % 150))
 )
 os.environ.setdefault("ROS_LOG_DIR", os.path.join(tempfile.gettempdir(), "liftoff-test-roslog"))
+# Fast DDS discovery: 20 initial announcements at 100 ms (see shared notes: < 0.5 s matching).
+os.environ.setdefault(
+    "FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(os.path.dirname(__file__), "fastdds_profile.xml")
+)
 
 # -- hypothesis: deterministic, so a CI failure reproduces -----------------------------
 settings.register_profile(

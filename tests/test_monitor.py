@@ -344,3 +344,12 @@ def test_params_replace_validates(table):
     p = mon.with_params(hold_time_s=0.0)
     mon.set_params(p)
     assert mon.params == replace(MonitorParams(), hold_time_s=0.0)
+
+
+def test_clock_reset_reports_the_drop_to_unavailable(table):
+    params = MonitorParams(recovery_samples=1)
+    mon, ev = steady(table, 100.0, 0.5, seconds=8.0, params=params)
+    assert ev.level == Level.OK
+    e = mon.on_speed(0.01, ev.speed_mps)  # stamps restart from zero: a clock reset
+    assert mon.stats.clock_resets == 1
+    assert e.level == Level.UNAVAILABLE and e.level_changed

@@ -1,0 +1,635 @@
+"""``liftoff_warning_node``: the ROS 2 adapter around the pure ``LiftoffMonitor``.
+
+Thin by design: it declares and validates parameters, converts messages
+(:mod:`liftoff_warning.conversions`), takes time from header stamps and the node clock
+(``use_sim_time`` works) and publishes what the pure monitor computes.
+
+Topics (relative names, remap with ``-r speed:=/vehicle/twist`` etc.)
+    ``speed`` (geometry_msgs/TwistStamped, in), ``yaw_rate`` and ``roll`` (sensor_msgs/Imu,
+    in; remapped to the same topic they share one subscription), ``liftoff/margin``
+    (LiftoffMargin, every evaluation), ``liftoff/warning`` (LiftoffWarning, latched, on level
+    changes and every ``heartbeat_period_s``), ``/diagnostics`` (DiagnosticArray).
+
+Run with ``liftoff_warning_node --ros-args -p trailer:=thesis-unloaded`` (or
+``python -m liftoff_warning.node ...``).  A bad start-up parameter exits with code 2 and a
+one-line message; SIGINT and SIGTERM end it cleanly with code 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import math
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from types import FrameType
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+from rclpy.qos_overriding_options import QoSOverridingOptions
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from sensor_msgs.msg import Imu
+
+from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError, build_table, load_table
+from liftoff_model import load_trailer as _load_trailer
+from liftoff_model.table import LiftoffTable
+from liftoff_warning import conversions as conv
+from liftoff_warning.monitor import (
+    PARAM_RANGES,
+    Evaluation,
+    Level,
+    LiftoffMonitor,
+    MonitorParams,
+)
+
+NODE_NAME = "liftoff_warning_node"
+EXECUTORS = ("events", "single_threaded")
+DEFAULT_EXECUTOR = "events"
+MONITOR_FIELDS = tuple(f.name for f in fields(MonitorParams))
+
+#: Outputs: every margin reliably (a consumer may log them), the warning latched.
+MARGIN_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=100,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+WARNING_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+DIAGNOSTICS_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=10,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+#: Inputs: sensor data (best effort, keep last 5); override with qos_overrides.* parameters.
+INPUT_QOS = qos_profile_sensor_data
+
+SHUTDOWN_REASON = "liftoff_warning_node shutting down"
+FLUSH_TIMEOUT = Duration(seconds=0.5)
+
+
+class StartupError(Exception):
+    """A start-up problem reported as one line and exit code 2."""
+
+
+# -- trailer tables -------------------------------------------------------------------
+@dataclass(frozen=True)
+class LoadedTable:
+    """A liftoff table and where it came from."""
+
+    table: LiftoffTable
+    source: str
+    overrides: tuple[str, ...]
+    build_time_s: float
+
+    @property
+    def description(self) -> str:
+        """``preset NAME`` / ``TOML file PATH`` / ``table file PATH``."""
+        if self.source.lower().endswith(".json"):
+            return f"table file {self.source}"
+        if self.source in PRESETS:
+            return f"preset {self.source}"
+        return f"TOML file {self.source}"
+
+
+def load_liftoff_table(source: str, overrides: Sequence[str] = ()) -> LoadedTable:
+    """Table for a preset name, a TOML trailer file or a JSON table file.
+
+    Raises
+    ------
+    ConfigError
+        With the model's message for an unknown preset, a bad file or a bad override.
+    """
+    t0 = time.perf_counter()  # duration for the diagnostics only, never used in logic
+    if not source.strip():
+        raise ConfigError(
+            f"trailer is empty (a preset: {', '.join(PRESETS)}; a TOML trailer "
+            "file; or a JSON table file)"
+        )
+    if source.lower().endswith(".json"):
+        if overrides:
+            raise ConfigError(
+                f"trailer_overrides cannot be applied to the precomputed table "
+                f"{source}; use a preset or a TOML trailer file"
+            )
+        table = load_table(source)
+    else:
+        table = build_table(_load_trailer(source, overrides))
+    return LoadedTable(table, source, tuple(overrides), time.perf_counter() - t0)
+
+
+# -- parameters -----------------------------------------------------------------------
+def _monitor_descriptor(name: str, default: float) -> ParameterDescriptor:
+    lo, hi, meaning = PARAM_RANGES[name]
+    d = ParameterDescriptor(
+        description=meaning,
+        additional_constraints=f"range [{lo:g}, {hi:g}]; see liftoff_warning.monitor.MonitorParams",
+    )
+    if isinstance(default, int):
+        d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    else:
+        d.floating_point_range = [
+            FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)
+        ]
+    return d
+
+
+def _range(lo: float, hi: float) -> list[FloatingPointRange]:
+    return [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+
+
+NODE_PARAMETERS: dict[str, tuple[Any, ParameterDescriptor]] = {
+    "trailer": (
+        DEFAULT_PRESET,
+        ParameterDescriptor(
+            description="the trailer: a preset name, a trailer TOML file or a JSON table file "
+            "(liftoff-table --format json -o FILE); changeable at run time",
+            additional_constraints=f"presets: {', '.join(PRESETS)}",
+        ),
+    ),
+    "trailer_overrides": (
+        Parameter.Type.STRING_ARRAY,
+        ParameterDescriptor(
+            description="NAME=VALUE overrides of trailer fields, as liftoff-table --set "
+            "(e.g. ['T=62in', 'W_C=60000lbf']); not with a JSON table file"
+        ),
+    ),
+    "heartbeat_period_s": (
+        1.0,
+        ParameterDescriptor(
+            description="period of the liftoff/warning heartbeat, which also checks for "
+            "silent inputs (s, node clock)",
+            floating_point_range=_range(0.05, 60.0),
+        ),
+    ),
+    "diagnostics_period_s": (
+        1.0,
+        ParameterDescriptor(
+            description="period of /diagnostics (s, node clock)",
+            floating_point_range=_range(0.1, 60.0),
+        ),
+    ),
+    "frame_id": (
+        "base_link",
+        ParameterDescriptor(description="header.frame_id of the outputs (vehicle base frame)"),
+    ),
+    "executor": (
+        DEFAULT_EXECUTOR,
+        ParameterDescriptor(
+            description="rclpy executor: 'events' (rclpy.experimental.EventsExecutor: about "
+            "half the CPU per message, 3 kHz of inputs without loss) or 'single_threaded'",
+            read_only=True,
+            additional_constraints=f"one of {', '.join(EXECUTORS)}",
+        ),
+    ),
+}
+
+
+def _param_error(name: str, exc: ParameterException) -> str:
+    """One line for a start-up parameter rclpy refused (type or range)."""
+    text = str(exc)
+    if text.endswith(f": {name}"):
+        text = text[: -len(name) - 2]
+    if "Reason: " in text:
+        text = text.split("Reason: ", 1)[1]
+    if "of type 'INTEGER', expecting type 'DOUBLE'" in text:
+        text += " (write the value with a decimal point, e.g. 2.0)"
+    return f"parameter {name}: {text}"
+
+
+# -- the node -------------------------------------------------------------------------
+@dataclass
+class _Pending:
+    """A validated parameter change, applied by the post-set callback."""
+
+    params: list[Parameter]
+    monitor: MonitorParams | None
+    table: LoadedTable | None
+
+
+class LiftoffWarningNode(Node):
+    """Liftoff warning node: parameters, conversions and publishing around the monitor.
+
+    Raises
+    ------
+    StartupError
+        For a bad parameter or trailer at start-up (a one-line message).
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self._declare_parameters()
+        gp = self.get_parameter
+        try:
+            self._loaded = load_liftoff_table(
+                gp("trailer").value, tuple(gp("trailer_overrides").value)
+            )
+        except ConfigError as exc:
+            raise StartupError(str(exc)) from None
+        try:
+            params = MonitorParams(**{n: gp(n).value for n in MONITOR_FIELDS})
+            self._monitor = LiftoffMonitor(self._loaded.table, params)
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        self._frame_id = str(gp("frame_id").value)
+        self.executor_kind = str(gp("executor").value)
+        if self.executor_kind not in EXECUTORS:
+            raise StartupError(f"executor = {self.executor_kind!r}: one of {', '.join(EXECUTORS)}")
+        self._pending: _Pending | None = None
+        self._table_changes = 0
+        self._last_rejected = ""
+        self._last_rejected_count: dict[str, int] = {}
+        self._rate_snapshot: dict[str, tuple[int, float]] = {}
+        self._rates: dict[str, float] = {}
+        self._newest_stamp = -math.inf
+        self._newest_seen_at = math.nan
+        self._closed = False
+
+        qos_opts = QoSOverridingOptions.with_default_policies
+        self._margin_pub = self.create_publisher(
+            LiftoffMargin, "liftoff/margin", MARGIN_QOS, qos_overriding_options=qos_opts()
+        )
+        self._warning_pub = self.create_publisher(
+            LiftoffWarning, "liftoff/warning", WARNING_QOS, qos_overriding_options=qos_opts()
+        )
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+
+        self._topics = {n: self.resolve_topic_name(n) for n in ("speed", "yaw_rate", "roll")}
+        if self._topics["speed"] in (self._topics["yaw_rate"], self._topics["roll"]):
+            raise StartupError(
+                f"speed and an IMU input are both remapped to "
+                f"{self._topics['speed']} (TwistStamped vs Imu)"
+            )
+        self.shared_imu = self._topics["yaw_rate"] == self._topics["roll"]
+        self.create_subscription(
+            TwistStamped, "speed", self._on_speed, INPUT_QOS, qos_overriding_options=qos_opts()
+        )
+        if self.shared_imu:
+            self.create_subscription(
+                Imu, "yaw_rate", self._on_imu, INPUT_QOS, qos_overriding_options=qos_opts()
+            )
+        else:
+            self.create_subscription(
+                Imu, "yaw_rate", self._on_yaw_rate, INPUT_QOS, qos_overriding_options=qos_opts()
+            )
+            self.create_subscription(
+                Imu, "roll", self._on_roll, INPUT_QOS, qos_overriding_options=qos_opts()
+            )
+
+        self._heartbeat_timer = self.create_timer(
+            gp("heartbeat_period_s").value, self._on_heartbeat
+        )
+        self._diag_timer = self.create_timer(gp("diagnostics_period_s").value, self._on_diagnostics)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._warn_unknown_overrides()
+
+        # The latched warning holds a value from the start (UNAVAILABLE: waiting for input).
+        self._publish_warning(self._monitor.check(self._now_s()))
+        inputs = (
+            f"{self._topics['speed']}, {self._topics['yaw_rate']} (yaw rate + roll)"
+            if self.shared_imu
+            else ", ".join(self._topics.values())
+        )
+        self.get_logger().info(
+            f"trailer {self._loaded.table.trailer.name} ({self._loaded.description}), table "
+            f"in {self._loaded.build_time_s * 1e3:.0f} ms; inputs {inputs}; executor "
+            f"{self.executor_kind}"
+        )
+
+    # -- parameters -----------------------------------------------------------------------
+    def _declare_parameters(self) -> None:
+        defaults = MonitorParams()
+        table: list[tuple[str, Any, ParameterDescriptor]] = [
+            (n, d, desc) for n, (d, desc) in NODE_PARAMETERS.items()
+        ]
+        table += [
+            (n, getattr(defaults, n), _monitor_descriptor(n, getattr(defaults, n)))
+            for n in MONITOR_FIELDS
+        ]
+        for name, default, desc in table:
+            try:
+                p = self.declare_parameter(name, default, desc)
+                if p.type_ == Parameter.Type.NOT_SET:  # array without an override: empty
+                    self.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+            except ParameterException as exc:
+                raise StartupError(_param_error(name, exc)) from None
+
+    def _warn_unknown_overrides(self) -> None:
+        """Warn about -p NAME:=VALUE overrides that name no parameter of this node (typos).
+
+        A warning, not an error: a shared parameter file may address every node.
+        """
+        overrides = getattr(self, "_parameter_overrides", {})  # rclpy has no public getter
+        declared = self.list_parameters([], 0).names
+        for name in sorted(n for n in overrides if not self.has_parameter(n)):
+            close = difflib.get_close_matches(name, declared, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            self.get_logger().warning(f"ignoring unknown parameter {name!r}{hint}")
+
+    def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """On-set callback: validate the whole change (build the table); apply nothing."""
+        self._pending = None
+        changes = {p.name: p.value for p in params}
+        monitor_changes = {k: v for k, v in changes.items() if k in MONITOR_FIELDS}
+        new_params = None
+        if monitor_changes:
+            try:
+                new_params = self._monitor.with_params(**monitor_changes)
+            except (ValueError, TypeError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+        table = None
+        if "trailer" in changes or "trailer_overrides" in changes:
+            source = str(changes.get("trailer", self._loaded.source))
+            overrides = tuple(changes.get("trailer_overrides", self._loaded.overrides) or ())
+            try:
+                table = load_liftoff_table(source, overrides)
+            except ConfigError as exc:
+                self._last_rejected = str(exc)
+                return SetParametersResult(successful=False, reason=str(exc))
+        self._pending = _Pending(params, new_params, table)
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params: list[Parameter]) -> None:
+        """Post-set callback: apply the change validated for this very parameter list."""
+        pending, self._pending = self._pending, None
+        if pending is not None and pending.params is params:
+            if pending.monitor is not None:
+                self._monitor.set_params(pending.monitor)
+            if pending.table is not None:
+                self._loaded = pending.table
+                self._monitor.set_table(pending.table.table)
+                self._table_changes += 1
+                self.get_logger().info(
+                    f"trailer {pending.table.table.trailer.name} "
+                    f"({pending.table.description}): table in "
+                    f"{pending.table.build_time_s * 1e3:.0f} ms, swapped in"
+                )
+        for p in params:
+            if p.name == "frame_id":
+                self._frame_id = str(p.value)
+            elif p.name == "heartbeat_period_s":
+                self._heartbeat_timer = self._replace_timer(
+                    self._heartbeat_timer, p.value, self._on_heartbeat
+                )
+            elif p.name == "diagnostics_period_s":
+                self._diag_timer = self._replace_timer(
+                    self._diag_timer, p.value, self._on_diagnostics
+                )
+
+    def _replace_timer(self, timer: Any, period_s: float, callback: Any) -> Any:
+        self.destroy_timer(timer)
+        return self.create_timer(float(period_s), callback)
+
+    # -- time -------------------------------------------------------------------------------
+    def _now_s(self) -> float:
+        """Node clock now (s): ROS time, i.e. /clock under use_sim_time."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # -- inputs -----------------------------------------------------------------------------
+    def _on_speed(self, msg: TwistStamped) -> None:
+        t, v = conv.twist_to_speed(msg, self._now_s)
+        self._emit(self._monitor.on_speed(t, v))
+
+    def _on_yaw_rate(self, msg: Imu) -> None:
+        t, w = conv.imu_to_yaw_rate(msg, self._now_s)
+        self._emit(self._monitor.on_yaw_rate(t, w))
+
+    def _on_roll(self, msg: Imu) -> None:
+        t, roll = conv.imu_to_roll(msg, self._now_s)
+        self._emit(self._monitor.on_roll(t, roll))
+
+    def _on_imu(self, msg: Imu) -> None:
+        t, w, roll = conv.imu_to_yaw_rate_roll(msg, self._now_s)
+        self._emit(self._monitor.on_imu(t, w, roll))
+
+    # -- outputs ----------------------------------------------------------------------------
+    def _emit(self, ev: Evaluation) -> None:
+        self._margin_pub.publish(conv.evaluation_to_margin_msg(ev, self._frame_id))
+        if ev.level_changed:
+            self._publish_warning(ev)
+
+    def _publish_warning(self, ev: Evaluation) -> None:
+        self._warning_pub.publish(conv.evaluation_to_warning_msg(ev, self._frame_id))
+
+    def _check_time(self, now: float) -> float:
+        """Time for the heartbeat's ``monitor.check``: the node clock, or later.
+
+        If the sensors stamp ahead of the node clock, ``check(now)`` alone would never see
+        them fall silent; the newest stamp is then extrapolated by the node-clock time
+        elapsed since it was first seen.
+        """
+        status = self._monitor.input_status()
+        newest = max(s["last_stamp_s"] for s in status.values())
+        if newest != self._newest_stamp:
+            self._newest_stamp, self._newest_seen_at = newest, now
+        if not math.isfinite(newest):
+            return now
+        return max(now, newest + (now - self._newest_seen_at))
+
+    def _on_heartbeat(self) -> None:
+        ev = self._monitor.check(self._check_time(self._now_s()))
+        if ev.level_changed:
+            self._margin_pub.publish(conv.evaluation_to_margin_msg(ev, self._frame_id))
+        self._publish_warning(ev)
+
+    def _on_diagnostics(self) -> None:
+        now = self._now_s()
+        status = self._monitor.input_status()
+        inputs = []
+        for name, s in status.items():
+            received, last = s["received"], s["last_stamp_s"]
+            prev = self._rate_snapshot.get(name)
+            if prev is not None and last > prev[1]:
+                self._rates[name] = (received - prev[0]) / (last - prev[1])
+            elif prev is not None and received == prev[0]:
+                self._rates[name] = 0.0
+            if (
+                prev is not None
+                and received > prev[0]
+                and not abs(now - last) <= (self._monitor.params.max_clock_jump_s)
+            ):
+                self.get_logger().warning(
+                    f"{name}: stamps {last - now:+.1f} s off the node clock while messages "
+                    "arrive (use_sim_time / a /clock source / the sensor's clock?)",
+                    throttle_duration_sec=10.0,
+                )
+            self._rate_snapshot[name] = (received, last)
+            recent = s["rejected"] - self._last_rejected_count.get(name, 0)
+            self._last_rejected_count[name] = s["rejected"]
+            inputs.append(
+                conv.InputHealth(
+                    name=name,
+                    topic=self._topics[name],
+                    received=received,
+                    rejected=s["rejected"],
+                    rejected_recent=recent,
+                    rate_hz=self._rates.get(name, math.nan),
+                    age_s=now - last if math.isfinite(last) else math.inf,
+                    fault=s["fault"],
+                    stale_timeout_s=self._monitor.params.stale_timeout_s,
+                )
+            )
+        ev = self._monitor.last
+        lookup = None
+        if ev is not None and ev.valid and math.isfinite(ev.curvature_per_m):
+            k = ev.curvature_per_m if ev.turn_direction else 0.0
+            lookup = self._monitor.table.lookup(k)
+        tab = self._loaded
+        solver = conv.SolverHealth(
+            trailer_name=tab.table.trailer.name,
+            source=tab.description,
+            overrides=tab.overrides,
+            build_time_s=tab.build_time_s,
+            min_radius_m=tab.table.min_radius_m,
+            table_changes=self._table_changes,
+            last_rejected=self._last_rejected,
+            lookup=lookup,
+        )
+        self._diag_pub.publish(
+            conv.diagnostics(
+                now, self.get_fully_qualified_name(), inputs, solver, ev, self._monitor.stats
+            )
+        )
+
+    # -- shutdown ---------------------------------------------------------------------------
+    def close(self) -> None:
+        """Publish a final UNAVAILABLE warning and wait (bounded) until it is delivered."""
+        if self._closed:
+            return
+        self._closed = True
+        last = self._monitor.last
+        try:
+            stamp = max(self._now_s(), last.stamp_s if last else 0.0)
+        except Exception:  # the context may already be gone (external shutdown)
+            stamp = last.stamp_s if last else 0.0
+        final = Evaluation(
+            stamp_s=stamp,
+            valid=False,
+            level=Level.UNAVAILABLE,
+            reason=SHUTDOWN_REASON,
+        )
+        try:
+            self._publish_warning(final)
+            for pub in (self._warning_pub, self._margin_pub, self._diag_pub):
+                pub.wait_for_all_acked(FLUSH_TIMEOUT)
+        except Exception as exc:  # the context may already be gone (external shutdown)
+            self.get_logger().debug(f"final flush skipped: {exc}")
+
+
+# -- process ------------------------------------------------------------------------------
+class _StopRequest:
+    """SIGINT and SIGTERM both ask the spin loop to stop (handled the same way)."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self.signal_name = ""
+
+    def install(self) -> _StopRequest:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self._handler)
+        return self
+
+    def _handler(self, signum: int, frame: FrameType | None) -> None:
+        self.requested = True
+        self.signal_name = signal.Signals(signum).name
+
+
+def _parse_cli(argv: Sequence[str]) -> argparse.Namespace:
+    lines = [f"  {n}: {d.description}" for n, (_, d) in NODE_PARAMETERS.items()]
+    lines += [
+        f"  {n}: {PARAM_RANGES[n][2]} [{PARAM_RANGES[n][0]:g}, {PARAM_RANGES[n][1]:g}]"
+        for n in MONITOR_FIELDS
+    ]
+    parser = argparse.ArgumentParser(
+        prog=NODE_NAME,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Trailer inner-wheel liftoff warning (ROS 2 node).",
+        epilog="ROS arguments: --ros-args -p NAME:=VALUE -r FROM:=TO ...\nparameters:\n"
+        + "\n".join(lines),
+    )
+    return parser.parse_args(list(argv))
+
+
+def make_executor(kind: str) -> Any:
+    """The executor named by the ``executor`` parameter."""
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Entry point of ``liftoff_warning_node``; returns the exit code (2: bad start-up).
+
+    SIGINT and SIGTERM are handled here rather than by rclpy's handlers (which shut the
+    context down at once): the spin loop stops, a final UNAVAILABLE warning is published and
+    acknowledged, and only then is the context shut down.
+    """
+    argv = list(sys.argv if args is None else args)
+    stop = _StopRequest().install()
+    try:
+        _parse_cli(remove_ros_args(argv)[1:])
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl's argument parser: RCLError / ValueError
+        text = str(exc).splitlines()[0].split(", at /")[0]
+        print(f"{NODE_NAME}: error: bad --ros-args: {text}", file=sys.stderr)
+        return 2
+    try:
+        node = LiftoffWarningNode()
+    except StartupError as exc:
+        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor(node.executor_kind)
+    executor.add_node(node)
+    try:
+        # spin_once with a timeout: a signal is seen within 0.1 s even when idle.  (Also,
+        # EventsExecutor.spin() of the rclpy 7.1.6 wheels busy-loops at 100 % CPU.)
+        while not stop.requested and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if stop.signal_name:
+            node.get_logger().info(f"{stop.signal_name}: shutting down")
+        node.close()
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
