@@ -279,13 +279,17 @@ def test_ramp_too_fast_leaves_the_unloaded_trailer_on_its_wheels():
 BENIGN = [name for name, spec in SCENARIOS.items() if spec.benign_ratio_limit is not None]
 
 
-@pytest.mark.parametrize("name", BENIGN)
+BENIGN_CASES = [
+    (name, hand)
+    for name in BENIGN
+    for hand in (("left", "right") if SCENARIOS[name].handed else ("left",))
+]
+
+
+@pytest.mark.parametrize(("name", "hand"), BENIGN_CASES)
 @pytest.mark.parametrize("preset", ["thesis-loaded", "thesis-unloaded", "thesis-partial"])
-@pytest.mark.parametrize("hand", ["left", "right"])
 def test_benign_scenarios_stay_benign(name, preset, hand):
     spec = SCENARIOS[name]
-    if hand == "right" and not spec.handed:
-        pytest.skip("not handed")
     r = run(name, preset, hand)
     assert r.liftoff_time_s is None
     assert not r.truth.lifted.any()
