@@ -33,9 +33,7 @@ $(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requireme
 	touch $(STAMP)
 
 demo: venv
-	mkdir -p out
-	$(BIN)/liftoff-table --log-radii 15:2000:12 --plot out/liftoff-table.png
-	@echo "plot: out/liftoff-table.png"
+	$(BIN)/liftoff-demo
 
 lint: venv
 	$(BIN)/ruff check .
