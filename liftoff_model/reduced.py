@@ -90,18 +90,17 @@ def reduce_model(trailer: Trailer, side: int) -> ReducedModel:
     theta = np.linspace(-np.pi, np.pi, _N_SAMPLES, endpoint=False)
     design = np.stack(basis(theta), axis=1)
     coef = np.empty((2, 3, 6))
+    base = residuals_w(trailer, side * theta, 0.0, 0.0, side)
     for part, (w2, lat) in enumerate(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))):
         res = residuals_w(trailer, side * theta, w2, lat, side)
-        if part:
-            base = residuals_w(trailer, side * theta, 0.0, 0.0, side)
-            values = (res.roll - base.roll, res.lift - base.lift)
-        else:
-            values = (res.roll, res.lift)
+        values = (res.roll - base.roll, res.lift - base.lift) if part else (res.roll, res.lift)
         for e, y in enumerate(values):
             y = np.broadcast_to(y, theta.shape)
             c, *_ = np.linalg.lstsq(design, y, rcond=None)
             err = np.max(np.abs(design @ c - y))
-            scale = max(np.max(np.abs(y)), 1.0)
+            # Rounding of the differences is relative to the full residual, not to y.
+            ref = (base.roll, base.lift)[e] if part else 0.0
+            scale = max(np.max(np.abs(y)), np.max(np.abs(ref)), 1.0)
             if err > _FIT_TOL * scale:
                 raise ValueError(f"trigonometric reduction not exact (error {err / scale:.1e})")
             coef[e, part] = c

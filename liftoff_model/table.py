@@ -10,6 +10,7 @@ sub-liftoff roll of eq. (3.20) at fractions of the liftoff lateral acceleration.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -110,13 +111,16 @@ class LiftoffTable:
         """The table of one direction (+1 left, -1 right)."""
         return self.left if direction > 0 else self.right
 
-    def _locate(self, kappa_abs: float) -> tuple[int, float, bool]:
-        n = self.curvature_per_m.size - 1
-        x = kappa_abs / self.max_curvature_per_m * n
-        if x >= n:
-            return n - 1, 1.0, x <= n * (1 + 1e-12)
-        i = int(x)
-        return i, x - i, True
+    @functools.cached_property
+    def _fast(self) -> _FastTable:
+        return _FastTable.of(self)
+
+    def limits(self, curvature_per_m: float) -> tuple[float, float, float, int, bool, bool]:
+        """:meth:`lookup` as a plain tuple (fast path for the monitor).
+
+        Returns ``(speed_mps, lateral_accel_mps2, roll_rad, direction, in_table, valid)``.
+        """
+        return self._fast.limits(float(curvature_per_m))
 
     def lookup(self, curvature_per_m: float) -> LiftoffLookup:
         """Liftoff speed, lateral acceleration and roll at a signed curvature.
@@ -125,29 +129,12 @@ class LiftoffTable:
         side (lower liftoff lateral acceleration) is reported.
         """
         k = float(curvature_per_m)
-        if not math.isfinite(k):
-            return LiftoffLookup(k, 0, math.nan, math.nan, math.nan, False, False)
-        if k == 0.0:
-            lt, rt = self.left, self.right
-            side = 1 if lt.lateral_accel_mps2[0] <= rt.lateral_accel_mps2[0] else -1
-            tab = self.side(side)
-            a = float(tab.lateral_accel_mps2[0])
-            ok = bool(tab.status[0] == Status.CONVERGED)
-            return LiftoffLookup(0.0, 0, math.inf, a, side * float(tab.roll_rad[0]), True, ok)
-        side = 1 if k > 0 else -1
-        tab = self.side(side)
-        i, w, inside = self._locate(abs(k))
-        aa = tab.lateral_accel_mps2
-        rr = tab.roll_rad
-        a = float(aa[i] + w * (aa[i + 1] - aa[i]))
-        psi = float(rr[i] + w * (rr[i + 1] - rr[i]))
-        ok = bool(tab.status[i] == Status.CONVERGED and tab.status[i + 1] == Status.CONVERGED)
-        speed = math.sqrt(a / abs(k)) if ok else math.inf
-        if not ok and (
-            tab.status[i] != Status.NO_LIFTOFF or tab.status[i + 1] != Status.NO_LIFTOFF
-        ):
-            speed = math.nan
-        return LiftoffLookup(k, side, speed, a, side * psi, inside, ok)
+        speed, a, psi, side, inside, ok = self._fast.limits(k)
+        return LiftoffLookup(k, side, speed, a, psi, inside, ok)
+
+    def accel_limit(self, curvature_abs_per_m: float, direction: int) -> float:
+        """Liftoff lateral acceleration at ``|kappa|`` for a direction (m/s^2; nan if none)."""
+        return self._fast.accel(curvature_abs_per_m, direction)
 
     def expected_roll_rad(self, curvature_per_m: float, lateral_accel_mps2: float) -> float:
         """Steady roll (REP 103 sign) for a signed curvature and lateral acceleration (rad).
@@ -155,29 +142,7 @@ class LiftoffTable:
         ``lateral_accel_mps2`` is the magnitude ``v * |omega|``; the result is the model's
         steady roll of (3.20) below liftoff, clamped at 1.5x the liftoff acceleration.
         """
-        k = float(curvature_per_m)
-        a = abs(float(lateral_accel_mps2))
-        if not (math.isfinite(k) and math.isfinite(a)):
-            return math.nan
-        side = 1 if k >= 0 else -1
-        tab = self.side(side)
-        i, w, _ = self._locate(abs(k))
-        a_lift = tab.lateral_accel_mps2[i] + w * (
-            tab.lateral_accel_mps2[i + 1] - tab.lateral_accel_mps2[i]
-        )
-        if not math.isfinite(a_lift) or a_lift <= 0:
-            return math.nan
-        nf = self.accel_fraction.size - 1
-        u = min(a / a_lift, MAX_ACCEL_FRACTION) / MAX_ACCEL_FRACTION * nf
-        j = min(int(u), nf - 1)
-        v = u - j
-        g = tab.steady_roll_rad
-        psi = (1 - w) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + w * (
-            (1 - v) * g[i + 1, j] + v * g[i + 1, j + 1]
-        )
-        if k == 0.0 and a > 0.0:
-            return math.nan  # straight road with lateral acceleration: not a steady turn
-        return side * float(psi)
+        return self._fast.expected_roll(float(curvature_per_m), abs(float(lateral_accel_mps2)))
 
     # -- rows for people ----------------------------------------------------------------
     def rows(self) -> list[dict[str, Any]]:
@@ -342,6 +307,100 @@ def solution_rows(sol: LiftoffSolution) -> list[dict[str, Any]]:
 
 def _deg(x: float) -> float | None:
     return math.degrees(float(x)) if math.isfinite(x) else None
+
+
+class _FastTable:
+    """Plain-Python copies of the grids for O(1) scalar lookups (no numpy per call)."""
+
+    __slots__ = ("accel_", "kmax", "n", "nf", "nolift", "ok", "roll", "steady", "straight")
+
+    def __init__(self) -> None:
+        self.accel_: dict[int, list[float]] = {}
+        self.roll: dict[int, list[float]] = {}
+        self.ok: dict[int, list[bool]] = {}
+        self.nolift: dict[int, list[bool]] = {}
+        self.steady: dict[int, list[list[float]]] = {}
+        self.kmax = 0.0
+        self.n = 0
+        self.nf = 0
+        self.straight = (math.nan, math.nan, math.nan, 0, False, False)
+
+    @classmethod
+    def of(cls, t: LiftoffTable) -> _FastTable:
+        f = cls()
+        f.kmax = float(t.curvature_per_m[-1])
+        f.n = t.curvature_per_m.size - 1
+        f.nf = t.accel_fraction.size - 1
+        for d, tab in ((1, t.left), (-1, t.right)):
+            conv = [int(x) == Status.CONVERGED for x in tab.status]
+            nol = [int(x) == Status.NO_LIFTOFF for x in tab.status]
+            f.accel_[d] = [float(x) for x in tab.lateral_accel_mps2]
+            f.roll[d] = [float(x) for x in tab.roll_rad]
+            f.ok[d] = [conv[i] and conv[i + 1] for i in range(f.n)]
+            f.nolift[d] = [nol[i] and nol[i + 1] for i in range(f.n)]
+            f.steady[d] = [[float(x) for x in row] for row in tab.steady_roll_rad]
+        side = 1 if f.accel_[1][0] <= f.accel_[-1][0] else -1
+        f.straight = (
+            math.inf,
+            f.accel_[side][0],
+            side * f.roll[side][0],
+            0,
+            True,
+            int(t.side(side).status[0]) == Status.CONVERGED,
+        )
+        return f
+
+    def _locate(self, kappa_abs: float) -> tuple[int, float, bool]:
+        n = self.n
+        x = kappa_abs / self.kmax * n
+        if x >= n:
+            return n - 1, 1.0, x <= n * (1 + 1e-12)
+        i = int(x)
+        return i, x - i, True
+
+    def limits(self, k: float) -> tuple[float, float, float, int, bool, bool]:
+        if k == 0.0:
+            return self.straight
+        if not math.isfinite(k):
+            return (math.nan, math.nan, math.nan, 0, False, False)
+        side = 1 if k > 0 else -1
+        ka = k if k > 0 else -k
+        i, w, inside = self._locate(ka)
+        aa = self.accel_[side]
+        rr = self.roll[side]
+        a = aa[i] + w * (aa[i + 1] - aa[i])
+        psi = rr[i] + w * (rr[i + 1] - rr[i])
+        if self.ok[side][i]:
+            return (math.sqrt(a / ka), a, side * psi, side, inside, True)
+        speed = math.inf if self.nolift[side][i] else math.nan
+        return (speed, a, side * psi, side, inside, False)
+
+    def accel(self, ka: float, side: int) -> float:
+        i, w, _ = self._locate(ka)
+        if not self.ok[side][i]:
+            return math.nan
+        aa = self.accel_[side]
+        return aa[i] + w * (aa[i + 1] - aa[i])
+
+    def expected_roll(self, k: float, a: float) -> float:
+        if not (math.isfinite(k) and math.isfinite(a)):
+            return math.nan
+        if k == 0.0 and a > 0.0:
+            return math.nan  # straight road with lateral acceleration: not a steady turn
+        side = 1 if k >= 0 else -1
+        i, w, _ = self._locate(k if k >= 0 else -k)
+        aa = self.accel_[side]
+        a_lift = aa[i] + w * (aa[i + 1] - aa[i])
+        if not math.isfinite(a_lift) or a_lift <= 0:
+            return math.nan
+        nf = self.nf
+        u = min(a / a_lift, MAX_ACCEL_FRACTION) / MAX_ACCEL_FRACTION * nf
+        j = min(int(u), nf - 1)
+        v = u - j
+        g0 = self.steady[side][i]
+        g1 = self.steady[side][i + 1]
+        psi = (1 - w) * ((1 - v) * g0[j] + v * g0[j + 1]) + w * ((1 - v) * g1[j] + v * g1[j + 1])
+        return side * psi
 
 
 def curvature_grid(

@@ -16,7 +16,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from liftoff_model.table import LiftoffTable
 
@@ -31,6 +31,16 @@ class Level(enum.IntEnum):
     WARNING = 2
     CRITICAL = 3
     UNAVAILABLE = 255
+
+
+_OK, _ADVISORY, _WARNING, _CRITICAL, _UNAVAILABLE = (
+    Level.OK,
+    Level.ADVISORY,
+    Level.WARNING,
+    Level.CRITICAL,
+    Level.UNAVAILABLE,
+)
+_LEVELS = (Level.OK, Level.ADVISORY, Level.WARNING, Level.CRITICAL)
 
 
 @dataclass(frozen=True)
@@ -146,9 +156,12 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
 }
 
 
-@dataclass(frozen=True)
-class Evaluation:
-    """One evaluation of the margins: the content of a LiftoffMargin + the level."""
+class Evaluation(NamedTuple):
+    """One evaluation of the margins: the content of a LiftoffMargin + the level.
+
+    An immutable typed record (a NamedTuple: built once per input sample, so it must be
+    cheap; a frozen dataclass costs seven times as much to construct).
+    """
 
     stamp_s: float
     valid: bool
@@ -267,6 +280,8 @@ class LiftoffMonitor:
         self._excess_since = INF
         self._now = -INF
         self._last: Evaluation | None = None
+        self._thr_for: MonitorParams | None = None
+        self._thr: tuple[tuple[Level, float, float, float], ...] = ()
 
     @property
     def level(self) -> Level:
@@ -398,6 +413,18 @@ class LiftoffMonitor:
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> str:
         p = self.params
+        limit = now - p.stale_timeout_s
+        sp, yr, ro = self._in["speed"], self._in["yaw_rate"], self._in["roll"]
+        if (
+            not (sp.fault or yr.fault or ro.fault)
+            and sp.last_stamp >= limit
+            and yr.last_stamp >= limit
+            and ro.last_stamp >= limit
+            and self._speed.value < INF
+            and self._curv.value < INF
+            and self._roll.value < INF
+        ):
+            return ""  # fast path: everything fresh and finite
         missing = [n for n, i in self._in.items() if i.received == 0]
         if missing:
             return "waiting for input: " + ", ".join(missing)
@@ -420,35 +447,19 @@ class LiftoffMonitor:
 
     def _evaluate(self, now: float) -> Evaluation:
         self.stats.evaluations += 1
-        now = max(now, self._now) if math.isfinite(self._now) else now
+        if now < self._now:
+            now = self._now
         why = self._unavailable_reason(now)
         if why:
-            return self._publish(
-                Evaluation(
-                    stamp_s=now,
-                    valid=False,
-                    level=Level.UNAVAILABLE,
-                    reason=why,
-                    speed_mps=self._in["speed"].value,
-                    yaw_rate_rps=self._in["yaw_rate"].value,
-                    roll_rad=self._in["roll"].value,
-                ),
-                now,
-            )
-        ev = self._margins(now)
-        if ev is None:
-            return self._publish(
-                Evaluation(
-                    stamp_s=now,
-                    valid=False,
-                    level=Level.UNAVAILABLE,
-                    reason="no liftoff figures for this state (outside the model)",
-                ),
-                now,
-            )
-        return self._publish(ev, now)
+            return self._publish(now, False, _UNAVAILABLE, why, None)
+        m = self._margins(now)
+        if m is None:
+            why = "no liftoff figures for this state (outside the model)"
+            return self._publish(now, False, _UNAVAILABLE, why, None)
+        return self._publish(now, True, m[0], m[1], m[2])
 
-    def _margins(self, now: float) -> Evaluation | None:
+    def _margins(self, now: float) -> tuple[Level, str, tuple[Any, ...]] | None:
+        """Level, reason and the margin fields (in :class:`Evaluation` order) at ``now``."""
         p = self.params
         tab = self.table
         v = self._speed.value
@@ -457,175 +468,193 @@ class LiftoffMonitor:
         w = self._in["yaw_rate"].value
         straight = abs(kappa) < p.straight_curvature_per_m
         k_eff = 0.0 if straight else kappa
-        look = tab.lookup(k_eff)
-        if not math.isfinite(look.lateral_accel_mps2):
+        v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff)
+        if not math.isfinite(a_lift):
             return None
-        side = look.direction if not straight else (1 if roll >= 0 else -1)
         a_lat = v * v * kappa  # signed, + = left (centripetal)
-        a_lift = look.lateral_accel_mps2
-        a_ratio = abs(a_lat) / a_lift if a_lift > 0 else INF
+        a_abs = abs(a_lat)
+        a_ratio = a_abs / a_lift if a_lift > 0 else INF
         if straight:
+            side = 1 if roll >= 0 else -1
             v_lift = INF
             speed_ratio = 0.0
             radius = INF
-            roll_lift = side * abs(look.roll_rad)
+            roll_lift = side * abs(roll_lift)
+            expected = 0.0
         else:
-            v_lift = look.speed_mps
             speed_ratio = v / v_lift if v_lift > 0 else INF
             radius = 1.0 / kappa
-            roll_lift = look.roll_rad
+            expected = tab.expected_roll_rad(k_eff, a_abs)
         roll_ratio = (side * roll) / abs(roll_lift) if roll_lift else math.nan
-        expected = tab.expected_roll_rad(k_eff, v * v * abs(kappa)) if not straight else 0.0
-        excess = side * (roll - expected) if math.isfinite(expected) else math.nan
-        ttl = self._time_to_liftoff(v, kappa)
+        excess = side * (roll - expected)
+        ttl = self._time_to_liftoff(v, kappa, a_lift)
 
-        # Levels from the margins.
         lvl, reason = self._margin_level(speed_ratio, roll_ratio, ttl)
         # Measured roll well above the model: trailer heavier or higher than configured.
-        flagged = False
-        if (
-            math.isfinite(excess)
-            and a_ratio >= p.roll_excess_min_accel_ratio
-            and excess > max(p.roll_excess_rad, p.roll_excess_fraction * abs(expected))
+        if a_ratio >= p.roll_excess_min_accel_ratio and excess > max(
+            p.roll_excess_rad, p.roll_excess_fraction * abs(expected)
         ):
-            if not math.isfinite(self._excess_since):
+            if not self._excess_since < INF:
                 self._excess_since = now
             flagged = now - self._excess_since >= p.roll_excess_hold_s
         else:
             self._excess_since = INF
+            flagged = False
         if flagged:
-            raised = Level(min(max(lvl + 1, Level.ADVISORY), Level.CRITICAL))
+            raised = _LEVELS[min(max(lvl + 1, 1), 3)]
             note = (
                 f"measured roll {math.degrees(side * roll):.2f} deg exceeds the model's "
                 f"{math.degrees(side * expected):.2f} deg by {math.degrees(excess):.2f} deg:"
                 " trailer heavier or higher than configured"
             )
-            reason = note if lvl == Level.OK else f"{reason}; {note}"
+            reason = note if lvl == _OK else f"{reason}; {note}"
             lvl = raised
-        margin = v_lift - v if math.isfinite(v_lift) else INF
-        core = (v, kappa, roll, speed_ratio, roll_ratio, a_ratio, expected, excess, ttl, margin)
-        if any(math.isnan(x) for x in core):
-            return None  # never a NaN margin marked valid
-        return Evaluation(
-            stamp_s=now,
-            valid=True,
-            level=lvl,
-            reason=reason,
-            speed_mps=v,
-            yaw_rate_rps=w,
-            curvature_per_m=kappa,
-            path_radius_m=radius,
-            turn_direction=0 if straight else side,
-            liftoff_speed_mps=v_lift,
-            speed_margin_mps=margin,
-            speed_ratio=speed_ratio,
-            lateral_accel_mps2=a_lat,
-            liftoff_lateral_accel_mps2=a_lift,
-            lateral_accel_ratio=a_ratio,
-            roll_rad=roll,
-            liftoff_roll_rad=roll_lift,
-            roll_ratio=roll_ratio,
-            expected_roll_rad=expected,
-            roll_excess_rad=excess,
-            time_to_liftoff_s=ttl,
+        margin = v_lift - v if v_lift < INF else INF
+        fields_ = (
+            v,
+            w,
+            kappa,
+            radius,
+            0 if straight else side,
+            v_lift,
+            margin,
+            speed_ratio,
+            a_lat,
+            a_lift,
+            a_ratio,
+            roll,
+            roll_lift,
+            roll_ratio,
+            expected,
+            excess,
+            ttl,
         )
+        for x in fields_:
+            if x != x:  # NaN: never a NaN margin marked valid
+                return None
+        return lvl, reason, fields_
+
+    def _thresholds(self) -> tuple[tuple[Level, float, float, float], ...]:
+        p = self.params
+        if self._thr_for is not p:
+            self._thr = tuple(
+                (
+                    lvl,
+                    getattr(p, f"{nm}_speed_ratio"),
+                    getattr(p, f"{nm}_roll_ratio"),
+                    getattr(p, f"{nm}_ttl_s"),
+                )
+                for lvl, nm in (
+                    (_CRITICAL, "critical"),
+                    (_WARNING, "warning"),
+                    (_ADVISORY, "advisory"),
+                )
+            )
+            self._thr_for = p
+        return self._thr
 
     def _margin_level(self, speed_ratio: float, roll_ratio: float, ttl: float) -> tuple[Level, str]:
         """Raw level from the thresholds, with hysteresis against the current level."""
         p = self.params
-        cur = self._level if self._level != Level.UNAVAILABLE else Level.OK
-        best = Level.OK
-        why = "margins OK"
-        names = {Level.ADVISORY: "advisory", Level.WARNING: "warning", Level.CRITICAL: "critical"}
-        for lvl in (Level.CRITICAL, Level.WARNING, Level.ADVISORY):
-            nm = names[lvl]
+        cur = self._level if self._level != _UNAVAILABLE else _OK
+        ttl_gate = speed_ratio >= p.ttl_min_speed_ratio
+        for lvl, s_thr, r_thr, t_thr in self._thresholds():
             # Hysteresis: to stay at (or above) the current level, a smaller value suffices.
-            h = p.hysteresis_ratio if lvl <= cur else 0.0
-            ht = p.hysteresis_ttl_s if lvl <= cur else 0.0
-            s_thr = getattr(p, f"{nm}_speed_ratio") - h
-            r_thr = getattr(p, f"{nm}_roll_ratio") - h
-            t_thr = getattr(p, f"{nm}_ttl_s") + ht
-            hits = []
-            if speed_ratio >= s_thr:
-                hits.append(f"speed {speed_ratio:.0%} of liftoff speed")
-            if math.isfinite(roll_ratio) and roll_ratio >= r_thr:
-                hits.append(f"roll {roll_ratio:.0%} of liftoff roll")
-            if ttl <= t_thr and speed_ratio >= p.ttl_min_speed_ratio:
-                hits.append(f"liftoff predicted in {ttl:.1f} s")
-            if hits:
-                best, why = lvl, "; ".join(hits)
-                break
-        return best, why
+            if lvl <= cur:
+                s_thr -= p.hysteresis_ratio
+                r_thr -= p.hysteresis_ratio
+                t_thr += p.hysteresis_ttl_s
+            hit_s = speed_ratio >= s_thr
+            hit_r = roll_ratio >= r_thr
+            hit_t = ttl_gate and ttl <= t_thr
+            if hit_s or hit_r or hit_t:
+                hits = []
+                if hit_s:
+                    hits.append(f"speed {speed_ratio:.0%} of liftoff speed")
+                if hit_r:
+                    hits.append(f"roll {roll_ratio:.0%} of liftoff roll")
+                if hit_t:
+                    hits.append(f"liftoff predicted in {ttl:.1f} s")
+                return lvl, "; ".join(hits)
+        return _OK, "margins OK"
 
-    def _time_to_liftoff(self, v: float, kappa: float) -> float:
-        """Time until speed meets the liftoff speed, extrapolating speed and curvature trends."""
-        p = self.params
-        tab = self.table
+    def _time_to_liftoff(self, v: float, kappa: float, a_lift: float) -> float:
+        """Time until speed meets the liftoff speed, extrapolating speed and curvature trends.
+
+        ``a_lift`` is the liftoff lateral acceleration at the current curvature.
+        """
         side = 1 if kappa >= 0 else -1
         vr = self._speed.rate
         k = abs(kappa)
         kr = side * self._curv.rate
-        a_lift = tab.lookup(side * max(k, 1e-12)).lateral_accel_mps2
-        if not math.isfinite(a_lift):
+        if not a_lift < INF:
             return INF
         if v * v * k >= a_lift:
             return 0.0
         if 2 * v * vr * k + v * v * kr <= 0:
             return INF  # not approaching
+        horizon = self.params.ttl_horizon_s
+        kmax = self.table.max_curvature_per_m
+        # Quick bound: even the largest speed and curvature within the horizon stay below.
+        v_hi = max(v, v + vr * horizon)
+        k_hi = min(max(k, k + kr * horizon), kmax)
+        if v_hi * v_hi * k_hi < 0.9 * a_lift:
+            return INF
 
         def excess(tau: float, a_l: float) -> float:
-            vv = max(v + vr * tau, 0.0)
-            kk = min(max(k + kr * tau, 0.0), tab.max_curvature_per_m)
+            vv = v + vr * tau
+            if vv < 0.0:
+                vv = 0.0
+            kk = k + kr * tau
+            kk = 0.0 if kk < 0.0 else (kmax if kk > kmax else kk)
             return vv * vv * kk - a_l
 
-        horizon = p.ttl_horizon_s
         steps = 20
+        hi = INF
         for _refine in range(2):
-            prev_t, prev_e = 0.0, excess(0.0, a_lift)
+            prev_t = 0.0
             hit = None
             for i in range(1, steps + 1):
                 t = horizon * i / steps
-                e = excess(t, a_lift)
-                if e >= 0:
-                    hit = (prev_t, prev_e, t, e)
+                if excess(t, a_lift) >= 0:
+                    hit = (prev_t, t)
                     break
-                prev_t, prev_e = t, e
+                prev_t = t
             if hit is None:
                 return INF
-            lo, _, hi, _ = hit
+            lo, hi = hit
             for _ in range(30):
                 mid = 0.5 * (lo + hi)
-                em = excess(mid, a_lift)
-                if em >= 0:
+                if excess(mid, a_lift) >= 0:
                     hi = mid
                 else:
                     lo = mid
                 if hi - lo < 1e-3:
                     break
-            kk = min(max(k + kr * hi, 1e-12), tab.max_curvature_per_m)
-            a_new = tab.lookup(side * kk).lateral_accel_mps2
-            if not math.isfinite(a_new) or abs(a_new - a_lift) < 1e-9 * a_lift:
+            kk = min(max(k + kr * hi, 1e-12), kmax)
+            a_new = self.table.accel_limit(kk, side)
+            if not a_new < INF or abs(a_new - a_lift) < 1e-9 * a_lift:
                 return hi
             a_lift = a_new
         return hi
 
-    def _publish(self, ev: Evaluation, now: float) -> Evaluation:
-        """Apply the hold time when stepping down; record level changes."""
-        p = self.params
-        target = ev.level
+    def _publish(
+        self, now: float, valid: bool, target: Level, reason: str, margins: tuple[Any, ...] | None
+    ) -> Evaluation:
+        """Apply the hold time when stepping down; record level changes; build the output."""
         cur = self._level
-        if target == Level.UNAVAILABLE or cur == Level.UNAVAILABLE or target > cur:
+        if target == _UNAVAILABLE or cur == _UNAVAILABLE or target > cur:
             new = target
             self._below_since = INF
         elif target < cur:
-            if not math.isfinite(self._below_since):
+            if not self._below_since < INF:
                 self._below_since = now
-            if now - self._below_since >= p.hold_time_s:
+            if now - self._below_since >= self.params.hold_time_s:
                 new = target
                 self._below_since = INF
             else:
                 new = cur
-                ev = replace(ev, reason=f"holding {cur.name} ({ev.reason})")
+                reason = f"holding {cur.name} ({reason})"
         else:
             new = cur
             self._below_since = INF
@@ -633,8 +662,21 @@ class LiftoffMonitor:
         if changed:
             self._level = new
             self._level_since = now
-        if new == Level.UNAVAILABLE:
+        if new == _UNAVAILABLE:
             self.stats.unavailable += 1
-        ev = replace(ev, level=new, level_changed=changed)
+        if margins is None:
+            i = self._in
+            ev = Evaluation(
+                now,
+                valid,
+                new,
+                reason,
+                speed_mps=i["speed"].value,
+                yaw_rate_rps=i["yaw_rate"].value,
+                roll_rad=i["roll"].value,
+                level_changed=changed,
+            )
+        else:
+            ev = Evaluation(now, valid, new, reason, *margins, changed)  # type: ignore[call-arg]
         self._last = ev
         return ev

@@ -35,7 +35,7 @@ from collections import deque
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, TextIO, get_type_hints
 
 import numpy as np
 
@@ -313,6 +313,37 @@ def truth_liftoff(path: str | os.PathLike[str], topic: str) -> tuple[float | Non
     """
     n = 0
     try:
+        first = True
+        for m in iter_raw(path, [topic]):
+            fast = _truth_fields(m.data) if m.type_name == TRUTH_TYPE else None
+            if first:
+                # Check the fast layout against a full decode once; otherwise decode all.
+                ref = next(iter_decoded(path, [topic]), None)
+                ok = (
+                    fast is not None
+                    and ref is not None
+                    and fast[2:] == (ref.message.inner_wheel_load, ref.message.lifted)
+                )
+                if not ok:
+                    return _truth_liftoff_decoded(path, topic)
+                first = False
+            assert fast is not None
+            n += 1
+            sec, nsec, load, lifted = fast
+            if lifted or load <= 0.0:
+                t = sec + nsec * 1e-9 if (sec or nsec) else m.log_time_ns * 1e-9
+                return t, n, ""
+    except BagError as exc:
+        return None, n, str(exc)
+    return None, n, ""
+
+
+def _truth_liftoff_decoded(
+    path: str | os.PathLike[str], topic: str
+) -> tuple[float | None, int, str]:
+    """:func:`truth_liftoff` decoding every message with mcap_ros2 (any truth layout)."""
+    n = 0
+    try:
         for m in iter_decoded(path, [topic]):
             n += 1
             msg = m.message
@@ -323,6 +354,31 @@ def truth_liftoff(path: str | os.PathLike[str], topic: str) -> tuple[float | Non
     except BagError as exc:
         return None, n, str(exc)
     return None, n, ""
+
+
+_STAMP = struct.Struct("<iI")
+_LEN = struct.Struct("<I")
+_LOAD_LIFTED = struct.Struct("<d?")
+
+
+def _truth_fields(data: bytes) -> tuple[int, int, float, bool] | None:
+    """Stamp, inner-wheel load and ``lifted`` from DriveTruth CDR (little-endian), or None.
+
+    Layout (msg_schemas/msg/DriveTruth.msg): Header (stamp, frame_id), seven float64 (speed,
+    yaw_rate, curvature, lateral_accel, roll, roll_rate, inner_wheel_load), bool lifted, ...
+    Offsets are relative to the CDR payload after the 4-byte encapsulation header.
+    """
+    if len(data) < 16 or data[1] != 1:  # 0x0001 = CDR little-endian
+        return None
+    sec, nsec = _STAMP.unpack_from(data, 4)
+    (slen,) = _LEN.unpack_from(data, 12)
+    pos = 12 + slen  # payload offset of the byte after frame_id (8 + 4 + len)
+    pos = (pos + 7) & ~7  # float64 alignment
+    off = 4 + pos + 6 * 8
+    if off + 9 > len(data):
+        return None
+    load, lifted = _LOAD_LIFTED.unpack_from(data, off)
+    return sec, nsec, load, lifted
 
 
 # -- results ------------------------------------------------------------------------------
@@ -680,7 +736,9 @@ class _Outputs:
         from rclpy.serialization import deserialize_message
 
         floats = [
-            f.name for f in fields(Evaluation) if f.type in ("float", float) and f.name != "stamp_s"
+            name
+            for name, typ in get_type_hints(Evaluation).items()
+            if typ is float and name != "stamp_s"
         ]
         probe_vals: dict[str, Any] = {n: 1000.0 + i for i, n in enumerate(floats)}
         probe = Evaluation(

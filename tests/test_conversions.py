@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import fields
 from typing import Any
 
 import pytest
@@ -179,7 +178,7 @@ def sample_evaluation(**changes: object) -> Evaluation:
         time_to_liftoff_s=INF,
         level_changed=True,
     )
-    return Evaluation(**{**base.__dict__, **changes})
+    return base._replace(**changes)
 
 
 MARGIN_FIELDS = {
@@ -343,7 +342,7 @@ def test_diagnostic_array() -> None:
 
 def test_evaluation_fields_are_all_mapped() -> None:
     """Every numeric Evaluation field reaches LiftoffMargin (guards against drift)."""
-    numeric = {f.name for f in fields(Evaluation)} - {
+    numeric = set(Evaluation._fields) - {
         "stamp_s",
         "valid",
         "level",

@@ -8,7 +8,6 @@ the offline replay of the same bag.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import signal
@@ -339,7 +338,7 @@ def test_margin_encoder_matches_rclpy() -> None:
     rng = np.random.default_rng(7)
     specials = [math.nan, math.inf, -math.inf, 0.0, -0.0, 1e-300]
     skip = ("stamp_s", "valid", "level", "reason", "turn_direction", "level_changed")
-    float_names = [f.name for f in dataclasses.fields(Evaluation) if f.name not in skip]
+    float_names = [n for n in Evaluation._fields if n not in skip]
     for i in range(50):
         vals = {
             f: (specials[i % 6] if i % 3 == 0 else float(rng.normal(0, 50))) for f in float_names
@@ -734,3 +733,10 @@ def test_live_without_a_node_is_a_clear_error(ramp_bag: Path, capsys) -> None:
         "speed:=/vehicle/speed -r yaw_rate:=/trailer/imu -r "
         "roll:=/trailer/imu"
     )
+
+
+@pytest.mark.parametrize("bag", BAGS, ids=lambda p: p.stem)
+def test_fast_truth_scan_equals_full_decode(bag):
+    from liftoff_warning.replay import _truth_liftoff_decoded, truth_liftoff
+
+    assert truth_liftoff(bag, "/truth") == _truth_liftoff_decoded(bag, "/truth")
