@@ -91,8 +91,13 @@ DIAGNOSTICS_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
-#: Inputs: sensor data (best effort, keep last 5); override with qos_overrides.* parameters.
-INPUT_QOS = qos_profile_sensor_data
+#: Inputs: sensor data (best effort, volatile), keep last 200; override with qos_overrides.*.
+INPUT_QOS = QoSProfile(
+    history=qos_profile_sensor_data.history,
+    depth=200,  # sensor-data QoS (best effort, volatile) with room for 1 kHz bursts
+    reliability=qos_profile_sensor_data.reliability,
+    durability=qos_profile_sensor_data.durability,
+)
 
 SHUTDOWN_REASON = "liftoff_warning_node shutting down"
 FLUSH_TIMEOUT = Duration(seconds=0.5)
