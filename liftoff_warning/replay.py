@@ -328,8 +328,9 @@ def truth_liftoff(path: str | os.PathLike[str], topic: str) -> tuple[float | Non
                 if not ok:
                     return _truth_liftoff_decoded(path, topic)
                 first = False
-            assert fast is not None
             n += 1
+            if fast is None:
+                continue  # a corrupt record (the bag error, if any, comes at the end)
             sec, nsec, load, lifted = fast
             if lifted or load <= 0.0:
                 t = sec + nsec * 1e-9 if (sec or nsec) else m.log_time_ns * 1e-9
@@ -898,6 +899,7 @@ class _RawCopier:
     writer: BagWriter
     inputs: frozenset[str]
     written: int = 0
+    skipped: int = 0
 
     def next_input(self) -> None:
         """Write raw messages up to and including the next input message."""
@@ -907,7 +909,8 @@ class _RawCopier:
             except (StopIteration, BagError):
                 self.it = None
                 return
-            self.writer.write_raw(rm.topic, rm.data, rm.log_time_ns, rm.publish_time_ns)
+            if not self._write(rm):
+                continue
             if rm.topic in self.inputs:
                 self.written += 1
                 return
@@ -920,8 +923,17 @@ class _RawCopier:
             except (StopIteration, BagError):
                 self.it = None
                 return
+            if self._write(rm):
+                self.written += rm.topic in self.inputs
+
+    def _write(self, rm: Any) -> bool:
+        """Copy one record; a record that is not CDR (corrupt bag) is skipped and counted."""
+        try:
             self.writer.write_raw(rm.topic, rm.data, rm.log_time_ns, rm.publish_time_ns)
-            self.written += rm.topic in self.inputs
+        except ValueError:
+            self.skipped += 1
+            return False
+        return True
 
 
 def replay_offline(
