@@ -97,7 +97,12 @@ class MonitorParams:
         for f in fields(self):
             spec = PARAM_RANGES[f.name]
             v = getattr(self, f.name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and spec[0] <= v <= spec[1]):
+            wrong_type = isinstance(v, bool) or (
+                f.name == "recovery_samples" and not isinstance(v, int)
+            )
+            if wrong_type or not (
+                isinstance(v, int | float) and math.isfinite(v) and spec[0] <= v <= spec[1]
+            ):
                 raise ValueError(
                     f"{f.name} = {v!r}: allowed range [{spec[0]:g}, {spec[1]:g}] ({spec[2]})"
                 )

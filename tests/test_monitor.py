@@ -353,3 +353,9 @@ def test_clock_reset_reports_the_drop_to_unavailable(table):
     e = mon.on_speed(0.01, ev.speed_mps)  # stamps restart from zero: a clock reset
     assert mon.stats.clock_resets == 1
     assert e.level == Level.UNAVAILABLE and e.level_changed
+
+
+def test_recovery_samples_must_be_an_integer():
+    for bad in (2.5, True):
+        with pytest.raises(ValueError, match="recovery_samples"):
+            MonitorParams(recovery_samples=bad).validate()  # type: ignore[arg-type]
