@@ -276,6 +276,7 @@ class LiveResult:
     warnings_received: int
     levels: dict[str, int]
     max_lag_s: float
+    max_lag_at_s: float
     stalls: int
     node_exit_code: int | None
     node_stderr_tail: str
@@ -453,7 +454,7 @@ def run_live(
 
     rss: list[RssSample] = []
     stalls = 0
-    max_lag = 0.0
+    max_lag = max_lag_at = 0.0
     wall = 0.0
     rc: int | None = None
     try:
@@ -503,7 +504,9 @@ def run_live(
             if not caught_up() and not spin_until(caught_up, STALL_S):
                 stalls += 1
                 slack += need - counts["answering"]
-            max_lag = max(max_lag, time.monotonic() - due)
+            lag = time.monotonic() - due
+            if lag > max_lag:
+                max_lag, max_lag_at = lag, k / drive.hz
             if k % clock_every == 0 and k >= clock_lag:
                 clock(t0 + (k - clock_lag) * period)
             speed_pub.publish(speed_cdr(drive, k))
@@ -562,6 +565,7 @@ def run_live(
         warnings_received=counts["warnings"],
         levels={names.get(k, str(k)): v for k, v in sorted(levels.items())},
         max_lag_s=max_lag,
+        max_lag_at_s=max_lag_at,
         stalls=stalls,
         node_exit_code=rc,
         node_stderr_tail=tail,
@@ -750,8 +754,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             f"({live.lost_before_node} before the node); {live.reordered} answered with a later "
             f"tick's stamp; {live.margins_other} margins with no input stamp; "
             f"{live.warnings_received} warnings; {live.stalls} stalls; wall "
-            f"{live.wall_s:.1f} s; max pacing lag {live.max_lag_s * 1e3:.1f} ms; node exit "
-            f"{live.node_exit_code}"
+            f"{live.wall_s:.1f} s; max pacing lag {live.max_lag_s * 1e3:.1f} ms (at drive "
+            f"{live.max_lag_at_s:.0f} s); node exit {live.node_exit_code}"
         )
         log(f"  live     margins by level {live.levels}")
         log(line)

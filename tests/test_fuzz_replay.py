@@ -32,6 +32,7 @@ import signal
 import struct
 import subprocess
 import sys
+import time
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterator
@@ -190,7 +191,12 @@ class Outcome:
 
 
 def run_case(table: LiftoffTable, bag: Path, out: Path) -> Outcome:
-    """replay_offline with -o output under CASE_TIMEOUT_S (a hang raises CaseHang)."""
+    """replay_offline with -o output under CASE_TIMEOUT_S (a hang raises CaseHang).
+
+    An outer SIGALRM timer (pytest-timeout's) is put back afterwards, less the time used.
+    """
+    outer_left, _ = signal.getitimer(signal.ITIMER_REAL)
+    t0 = time.monotonic()
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, CASE_TIMEOUT_S)
     try:
@@ -202,6 +208,8 @@ def run_case(table: LiftoffTable, bag: Path, out: Path) -> Outcome:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+        if outer_left > 0:
+            signal.setitimer(signal.ITIMER_REAL, max(outer_left - (time.monotonic() - t0), 1e-3))
 
 
 def check_output(o: Outcome) -> None:
@@ -345,6 +353,7 @@ def flip_offsets(lay: Layout, size: int, seed: int, structure: bool) -> list[tup
     return sorted(out)
 
 
+@pytest.mark.timeout(max(300, 60 + FLIP_STRATA))  # the extended run takes minutes
 @pytest.mark.parametrize("name", [SMALL, LIFTOFF])
 def test_flipped_bits_are_reported_and_never_crash_or_hang(
     name: str, corpus: dict[str, Corpus], table: LiftoffTable, tmp_path: Path

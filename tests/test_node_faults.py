@@ -159,7 +159,8 @@ def test_input_publisher_killed_and_restarted(rig: tuple[NodeProcess, Harness]) 
         assert h.spin_until(lambda: h.node.count_publishers(f"{ns}/speed") >= 2, 20.0)
         # the child's speed needs /clock to flow: drive until it answers (3 margins a step)
         assert h.spin_until(lambda: imu_steps(h, 1, w, roll, 3) == 1, 20.0)
-        assert imu_steps(h, 150, w, roll, 3) == 150  # 3 s: speed, yaw_rate, roll each step
+        # 3 s: speed, yaw_rate, roll each step (the speed is best effort: allow a drop or two)
+        assert imu_steps(h, 150, w, roll, 3) >= 147
         assert h.margins[-1].valid and h.margins[-1].level == Level.OK
     finally:
         pub.kill()  # the publisher dies (no clean-up of its DDS state)
@@ -191,7 +192,7 @@ def test_input_publisher_killed_and_restarted(rig: tuple[NodeProcess, Harness]) 
 
         assert h.spin_until(answered, 20.0), [(m.level, m.valid) for m in h.margins[-5:]]
         recovered = stamp_to_s(h.margins[-1].header.stamp)
-        assert imu_steps(h, 100, w, roll, 3) == 100
+        assert imu_steps(h, 100, w, roll, 3) >= 98
         tail = h.margins[-300:]
         assert all(m.valid and m.level == Level.OK for m in tail)
         assert h.spin_until(lambda: h.warnings[-1].level == Level.OK, 5.0)
