@@ -267,10 +267,10 @@ def report(request: pytest.FixtureRequest) -> Iterator[None]:
     if TALLY:
         lines = [f"  {k}: {v}" for k, v in sorted(TALLY.items())]
         text = "fuzz of the MCAP reading path (cases tried / outcomes):\n" + "\n".join(lines)
-        reporter = request.config.pluginmanager.get_plugin("terminalreporter")
-        if reporter is not None:
-            reporter.write_line("")
-            reporter.write_line(text)
+        capture = request.config.pluginmanager.get_plugin("capturemanager")
+        if capture is not None:  # shown even when the tests pass (as capsys.disabled())
+            with capture.global_and_fixture_disabled():
+                print("\n" + text)
         else:
             print(text)
 
