@@ -59,6 +59,7 @@ from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError, build_table, loa
 from liftoff_model import load_trailer as _load_trailer
 from liftoff_model.table import LiftoffTable
 from liftoff_warning import conversions as conv
+from liftoff_warning.service import LoadedTable, load_liftoff_table
 from liftoff_warning.monitor import (
     PARAM_RANGES,
     Evaluation,
@@ -105,52 +106,6 @@ FLUSH_TIMEOUT = Duration(seconds=0.5)
 
 class StartupError(Exception):
     """A start-up problem reported as one line and exit code 2."""
-
-
-# -- trailer tables -------------------------------------------------------------------
-@dataclass(frozen=True)
-class LoadedTable:
-    """A liftoff table and where it came from."""
-
-    table: LiftoffTable
-    source: str
-    overrides: tuple[str, ...]
-    build_time_s: float
-
-    @property
-    def description(self) -> str:
-        """``preset NAME`` / ``TOML file PATH`` / ``table file PATH``."""
-        if self.source.lower().endswith(".json"):
-            return f"table file {self.source}"
-        if self.source in PRESETS:
-            return f"preset {self.source}"
-        return f"TOML file {self.source}"
-
-
-def load_liftoff_table(source: str, overrides: Sequence[str] = ()) -> LoadedTable:
-    """Table for a preset name, a TOML trailer file or a JSON table file.
-
-    Raises
-    ------
-    ConfigError
-        With the model's message for an unknown preset, a bad file or a bad override.
-    """
-    t0 = time.perf_counter()  # duration for the diagnostics only, never used in logic
-    if not source.strip():
-        raise ConfigError(
-            f"trailer is empty (a preset: {', '.join(PRESETS)}; a TOML trailer "
-            "file; or a JSON table file)"
-        )
-    if source.lower().endswith(".json"):
-        if overrides:
-            raise ConfigError(
-                f"trailer_overrides cannot be applied to the precomputed table "
-                f"{source}; use a preset or a TOML trailer file"
-            )
-        table = load_table(source)
-    else:
-        table = build_table(_load_trailer(source, overrides))
-    return LoadedTable(table, source, tuple(overrides), time.perf_counter() - t0)
 
 
 # -- parameters -----------------------------------------------------------------------

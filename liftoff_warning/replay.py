@@ -1675,7 +1675,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 progress=progress,
             )
         else:
-            from liftoff_warning.node import load_liftoff_table
+            from liftoff_warning.service import load_liftoff_table
 
             params = _monitor_params(args.params)
             loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides)
