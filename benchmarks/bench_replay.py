@@ -101,7 +101,7 @@ def monitor_only(path: Path) -> int:
             m.on_speed(ss[j], sv[j])
         else:
             v = iv[j]
-            m.on_imu(ist[j], v[6], quaternion_to_roll(v[0], v[1], v[2], v[3]))
+            m.on_imu(ist[j], v[7], quaternion_to_roll(v[0], v[1], v[2], v[3]))
     _MONITOR_ONLY_S[0] = time.perf_counter() - t0
     return len(role)
 

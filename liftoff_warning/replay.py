@@ -1053,9 +1053,9 @@ def replay_offline(
                     if k == 0:
                         ev = on_speed(t, v[0])
                     elif k == 1:
-                        ev = on_imu(t, v[6], q2r(v[0], v[1], v[2], v[3]))
+                        ev = on_imu(t, v[7], q2r(v[0], v[1], v[2], v[3]))
                     elif k == 2:
-                        ev = on_yaw(t, v[6])
+                        ev = on_yaw(t, v[7])
                     else:
                         ev = on_roll(t, q2r(v[0], v[1], v[2], v[3]))
                     counts[topic_of[ri]] += 1

@@ -124,8 +124,12 @@ def expected_records(n: int) -> list[tuple]:
         st = tw["header"]["stamp"]
         out.append((t, "speed", st["sec"] * NS + st["nanosec"], (tw["twist"]["linear"]["x"],)))
         st = im["header"]["stamp"]
-        o, w = im["orientation"], im["angular_velocity"]
-        vals = (o["x"], o["y"], o["z"], o["w"], w["x"], w["y"], w["z"])
+        o, w, a = im["orientation"], im["angular_velocity"], im["linear_acceleration"]
+        oc = float(im["orientation_covariance"][0])
+        wc = float(im["angular_velocity_covariance"][0])
+        ac = float(im["linear_acceleration_covariance"][0])
+        vals = (o["x"], o["y"], o["z"], o["w"], oc, w["x"], w["y"], w["z"], wc)
+        vals += (a["x"], a["y"], a["z"], ac)
         out.append((t, "imu", st["sec"] * NS + st["nanosec"], vals))
     return out
 
@@ -385,7 +389,7 @@ def test_roundtrip_fast_reader(bag: Path, bag_bytes: bytes) -> None:
         "geometry_msgs/msg/TwistStamped",
         "sensor_msgs/msg/Imu",
     )
-    assert speed.values.shape == (120, 1) and imu.values.shape == (120, 7)
+    assert speed.values.shape == (120, 1) and imu.values.shape == (120, 13)
     assert speed.log_time_ns.dtype == np.int64
     np.testing.assert_array_equal(speed.column("twist.linear.x"), [r[3][0] for r in want[::2]])
     np.testing.assert_array_equal(imu.values, np.array([r[3] for r in want[1::2]]))
@@ -398,7 +402,7 @@ def test_roundtrip_fast_reader(bag: Path, bag_bytes: bytes) -> None:
     t = np.concatenate([b.log_time_ns for b in batches])
     assert np.all(np.diff(t) >= 0) and len(t) == 240
     assert batches[0].roles == ("speed", "imu")
-    assert batches[0].fields[1][-1] == "angular_velocity.z"
+    assert batches[0].fields[1][7] == "angular_velocity.z"
     assert np.isnan(batches[0].values[batches[0].role_index == 0, 1:]).all()
 
 
@@ -771,7 +775,7 @@ def test_streaming_memory_is_flat() -> None:
         last = None
         for b in iter_inputs(data, {"imu": "/imu"}):
             total += len(b)
-            last = b.values[-1, 6]
+            last = b.values[-1, 7]
         peaks.append(tracemalloc.get_traced_memory()[1])
         tracemalloc.stop()
         assert total == n and last == pytest.approx((n - 1) * 1e-3)
@@ -933,4 +937,4 @@ def test_topic_without_messages_is_not_missing() -> None:
     data = buf.getvalue()
     assert list(iter_decoded(data, ["/imu/data"])) == []
     d = read_inputs(data, ROLES)
-    assert len(d["speed"]) == 1 and len(d["imu"]) == 0 and d["imu"].values.shape == (0, 7)
+    assert len(d["speed"]) == 1 and len(d["imu"]) == 0 and d["imu"].values.shape == (0, 13)

@@ -12,7 +12,9 @@ alignment relative to the byte after the header. Both inputs start with std_msgs
 
 TwistStamped: twist.linear.x at a (the message is a + 48 bytes).
 Imu: orientation x, y, z, w at a .. a+32, 9 covariance doubles, angular_velocity x, y, z at
-a + 104 (the message is a + 296 bytes).
+a + 104, 9 covariance doubles, linear_acceleration at a + 200, 9 covariance doubles (the
+message is a + 296 bytes). Of each covariance only element 0 is read: -1 there means "not
+provided" (REP 145).
 """
 
 from __future__ import annotations
@@ -62,12 +64,18 @@ FAST_LAYOUTS: dict[str, FastLayout] = {
             "orientation.y",
             "orientation.z",
             "orientation.w",
+            "orientation_covariance[0]",
             "angular_velocity.x",
             "angular_velocity.y",
             "angular_velocity.z",
+            "angular_velocity_covariance[0]",
+            "linear_acceleration.x",
+            "linear_acceleration.y",
+            "linear_acceleration.z",
+            "linear_acceleration_covariance[0]",
         ),
-        struct.Struct("<4d72x3d"),
-        struct.Struct(">4d72x3d"),
+        struct.Struct("<4dd64x3dd64x3dd"),
+        struct.Struct(">4dd64x3dd64x3dd"),
         296,
     ),
 }
