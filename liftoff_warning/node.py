@@ -22,7 +22,6 @@ import difflib
 import math
 import signal
 import sys
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from types import FrameType
@@ -55,11 +54,8 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import Imu
 
-from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError, build_table, load_table
-from liftoff_model import load_trailer as _load_trailer
-from liftoff_model.table import LiftoffTable
+from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError
 from liftoff_warning import conversions as conv
-from liftoff_warning.service import LoadedTable, load_liftoff_table
 from liftoff_warning.monitor import (
     PARAM_RANGES,
     Evaluation,
@@ -67,6 +63,7 @@ from liftoff_warning.monitor import (
     LiftoffMonitor,
     MonitorParams,
 )
+from liftoff_warning.service import LoadedTable, load_liftoff_table
 
 NODE_NAME = "liftoff_warning_node"
 EXECUTORS = ("events", "single_threaded")
