@@ -1,36 +1,53 @@
-"""Conversions between ROS 2 messages and the monitor's plain values (no node, no DDS).
+"""Conversions between ROS 2 messages and the service's plain values (the ROS adapter).
 
-Pure functions in the style of pyrobosim's ``ros_conversions``: the node calls them and
-holds no logic of its own.  Units are SI and signs REP 103 (x forward, y left, z up; a left
-turn has positive yaw rate; roll is positive with the right side down).
-
-Time: header stamps become float seconds.  A zero stamp (an unstamped driver) is replaced
-by ``now()``, a callable giving the node clock, so that no wall clock enters the logic.
+Thin on purpose: the input rules live in :mod:`liftoff_warning.samples` (one conversion for
+the node and the replay), the output encoding in :mod:`liftoff_warning.outputs`, the health
+rules in :mod:`liftoff_warning.service`.  What is here turns those into and out of rclpy
+message objects (tests, the live replay) and builds ``/diagnostics``.  Units SI, signs
+REP 103 (x forward, y left, z up; a left turn has positive yaw rate; roll positive with the
+right side down).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import Imu
 
 from liftoff_model.table import LiftoffLookup
+from liftoff_warning import outputs, samples
 from liftoff_warning.monitor import Evaluation, Level, MonitorStats
+from liftoff_warning.samples import quaternion_to_roll
+from liftoff_warning.service import DiagLevel, InputHealth, monitor_health
 
-Clock = Callable[[], float]
-
-_INT32_MAX = 2**31 - 1
+__all__ = [
+    "InputHealth",
+    "SolverHealth",
+    "diagnostics",
+    "evaluation_to_margin_msg",
+    "evaluation_to_warning_msg",
+    "margin_msg_to_evaluation",
+    "message_sample",
+    "quaternion_to_roll",
+    "roll_to_quaternion",
+    "s_to_stamp",
+    "speed_to_twist",
+    "stamp_to_s",
+    "yaw_rate_roll_to_imu",
+]
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
 STALE = DiagnosticStatus.STALE
+_DIAG = {DiagLevel.OK: OK, DiagLevel.WARN: WARN, DiagLevel.ERROR: ERROR, DiagLevel.STALE: STALE}
 
 
 # -- time -------------------------------------------------------------------------------
@@ -39,80 +56,24 @@ def stamp_to_s(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def header_stamp_s(stamp: Time, now: Clock) -> float:
-    """Seconds of a header stamp; a zero stamp means "now" on the node clock."""
-    if stamp.sec == 0 and stamp.nanosec == 0:
-        return float(now())
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
 def s_to_stamp(t: float) -> Time:
     """A ``builtin_interfaces/Time`` for ``t`` s (clamped to int32 seconds; 0 if not finite)."""
-    if not math.isfinite(t) or t <= 0.0:
-        return Time(sec=0, nanosec=0)
-    if t >= _INT32_MAX:
-        return Time(sec=_INT32_MAX, nanosec=999_999_999)
-    sec = math.floor(t)
-    nsec = round((t - sec) * 1e9)
-    if nsec >= 1_000_000_000:
-        sec, nsec = sec + 1, nsec - 1_000_000_000
-    return Time(sec=int(sec), nanosec=int(nsec))
+    sec, nsec = outputs.stamp_parts(t)
+    return Time(sec=sec, nanosec=nsec)
 
 
-# -- orientation ----------------------------------------------------------------------
-def quaternion_to_roll(x: float, y: float, z: float, w: float) -> float:
-    """REP 103 roll (rad, about x, + = right side down) of an orientation quaternion.
-
-    The roll of the fixed-axis roll-pitch-yaw decomposition ``R = Rz(yaw) Ry(pitch) Rx(roll)``,
-    ``atan2(2 (w x + y z), w^2 - x^2 - y^2 + z^2)``: homogeneous in the quaternion, so a
-    quaternion that is not quite unit gives the same angle.  NaN for a zero or non-finite
-    quaternion (e.g. the all-zero default of an unset ``Imu.orientation``).
-    """
-    n2 = x * x + y * y + z * z + w * w
-    if not (math.isfinite(n2) and n2 > 1e-12):
-        return math.nan
-    return math.atan2(2.0 * (w * x + y * z), w * w - x * x - y * y + z * z)
-
-
+# -- inputs -----------------------------------------------------------------------------
 def roll_to_quaternion(roll_rad: float) -> tuple[float, float, float, float]:
     """Unit quaternion ``(x, y, z, w)`` of a pure roll about x (REP 103)."""
     return (math.sin(roll_rad / 2.0), 0.0, 0.0, math.cos(roll_rad / 2.0))
 
 
-# -- inputs ---------------------------------------------------------------------------
-def twist_to_speed(msg: TwistStamped, now: Clock) -> tuple[float, float]:
-    """``(stamp_s, speed_mps)`` from a TwistStamped (``twist.linear.x``)."""
-    return header_stamp_s(msg.header.stamp, now), float(msg.twist.linear.x)
-
-
-def imu_to_yaw_rate(msg: Imu, now: Clock) -> tuple[float, float]:
-    """``(stamp_s, yaw_rate_rps)`` from an Imu (``angular_velocity.z``).
-
-    NaN when the driver marks the angular velocity as absent (covariance[0] == -1).
-    """
-    w = math.nan if msg.angular_velocity_covariance[0] == -1.0 else msg.angular_velocity.z
-    return header_stamp_s(msg.header.stamp, now), float(w)
-
-
-def imu_to_roll(msg: Imu, now: Clock) -> tuple[float, float]:
-    """``(stamp_s, roll_rad)`` from an Imu orientation (REP 103 roll).
-
-    NaN when the driver marks the orientation as absent (covariance[0] == -1) or leaves it
-    all zero.
-    """
-    if msg.orientation_covariance[0] == -1.0:
-        roll = math.nan
-    else:
-        q = msg.orientation
-        roll = quaternion_to_roll(q.x, q.y, q.z, q.w)
-    return header_stamp_s(msg.header.stamp, now), roll
-
-
-def imu_to_yaw_rate_roll(msg: Imu, now: Clock) -> tuple[float, float, float]:
-    """``(stamp_s, yaw_rate_rps, roll_rad)`` from one Imu carrying both inputs."""
-    t, w = imu_to_yaw_rate(msg, now)
-    _, roll = imu_to_roll(msg, lambda: t)
-    return t, w, roll
+def message_sample(msg: TwistStamped | Imu) -> tuple[int, tuple[float, ...]]:
+    """``(stamp_ns, columns)`` of a message, through the node's own decoding of its CDR."""
+    type_name = (
+        "geometry_msgs/msg/TwistStamped" if isinstance(msg, TwistStamped) else "sensor_msgs/msg/Imu"
+    )
+    return samples.decode_cdr(type_name, serialize_message(msg))
 
 
 def speed_to_twist(stamp_s: float, speed_mps: float, frame_id: str = "base_link") -> TwistStamped:
@@ -140,45 +101,13 @@ def yaw_rate_roll_to_imu(
 
 # -- outputs --------------------------------------------------------------------------
 def evaluation_to_margin_msg(ev: Evaluation, frame_id: str = "") -> LiftoffMargin:
-    """LiftoffMargin from an :class:`Evaluation` (inf and NaN pass through as float64)."""
-    msg = LiftoffMargin(
-        valid=bool(ev.valid),
-        speed=float(ev.speed_mps),
-        yaw_rate=float(ev.yaw_rate_rps),
-        curvature=float(ev.curvature_per_m),
-        path_radius=float(ev.path_radius_m),
-        liftoff_speed=float(ev.liftoff_speed_mps),
-        speed_margin=float(ev.speed_margin_mps),
-        speed_ratio=float(ev.speed_ratio),
-        lateral_accel=float(ev.lateral_accel_mps2),
-        liftoff_lateral_accel=float(ev.liftoff_lateral_accel_mps2),
-        lateral_accel_ratio=float(ev.lateral_accel_ratio),
-        roll=float(ev.roll_rad),
-        liftoff_roll=float(ev.liftoff_roll_rad),
-        roll_ratio=float(ev.roll_ratio),
-        expected_roll=float(ev.expected_roll_rad),
-        roll_excess=float(ev.roll_excess_rad),
-        time_to_liftoff=float(ev.time_to_liftoff_s),
-        turn_direction=max(-1, min(1, int(ev.turn_direction))),
-        level=int(ev.level),
-    )
-    msg.header.stamp = s_to_stamp(ev.stamp_s)
-    msg.header.frame_id = frame_id
-    return msg
+    """LiftoffMargin from an :class:`Evaluation`: the node's published bytes, decoded."""
+    return deserialize_message(outputs.margin_cdr(ev, frame_id), LiftoffMargin)
 
 
 def evaluation_to_warning_msg(ev: Evaluation, frame_id: str = "") -> LiftoffWarning:
-    """LiftoffWarning (level, reason, ratios) from an :class:`Evaluation`."""
-    msg = LiftoffWarning(
-        level=int(ev.level),
-        reason=ev.reason,
-        speed_ratio=float(ev.speed_ratio),
-        roll_ratio=float(ev.roll_ratio),
-        time_to_liftoff=float(ev.time_to_liftoff_s),
-    )
-    msg.header.stamp = s_to_stamp(ev.stamp_s)
-    msg.header.frame_id = frame_id
-    return msg
+    """LiftoffWarning (level, reason, ratios, code) from an :class:`Evaluation`."""
+    return deserialize_message(outputs.warning_cdr(ev, frame_id), LiftoffWarning)
 
 
 def margin_msg_to_evaluation(msg: LiftoffMargin, reason: str = "") -> Evaluation:
@@ -214,25 +143,6 @@ def margin_msg_to_evaluation(msg: LiftoffMargin, reason: str = "") -> Evaluation
 
 # -- diagnostics ----------------------------------------------------------------------
 @dataclass(frozen=True)
-class InputHealth:
-    """What the diagnostics report about one input."""
-
-    name: str
-    """Monitor input: ``speed``, ``yaw_rate`` or ``roll``."""
-    topic: str
-    received: int
-    rejected: int
-    rejected_recent: int
-    """Rejected since the previous report."""
-    rate_hz: float
-    """Message rate measured on the header stamps (msg/s; NaN before two reports)."""
-    age_s: float
-    """Node clock now minus the last stamp (s; inf before the first message)."""
-    fault: str
-    stale_timeout_s: float
-
-
-@dataclass(frozen=True)
 class SolverHealth:
     """What the diagnostics report about the liftoff table and the model at this radius."""
 
@@ -256,24 +166,6 @@ def _kv(key: str, value: object) -> KeyValue:
     return KeyValue(key=key, value=text)
 
 
-def input_diagnostic_level(h: InputHealth) -> tuple[bytes, str]:
-    """Diagnostic level and message of one input.
-
-    STALE before the first message, ERROR while faulted or silent beyond the stale timeout,
-    WARN when messages were rejected since the previous report, OK otherwise.
-    """
-    if h.received == 0:
-        return STALE, "no message received yet"
-    if h.fault:
-        return ERROR, f"rejected: {h.fault}"
-    if not h.age_s <= h.stale_timeout_s:
-        return ERROR, f"stale: no message for {h.age_s:.2f} s"
-    rate = f"{h.rate_hz:.1f} msg/s" if math.isfinite(h.rate_hz) else "receiving"
-    if h.rejected_recent:
-        return WARN, f"{rate}, {h.rejected_recent} rejected since the last report"
-    return OK, rate
-
-
 def solver_diagnostic_level(s: SolverHealth) -> tuple[bytes, str]:
     """Diagnostic level and message of the table / model at the current radius."""
     head = f"trailer {s.trailer_name} ({s.source})"
@@ -291,20 +183,9 @@ def solver_diagnostic_level(s: SolverHealth) -> tuple[bytes, str]:
 
 
 def monitor_diagnostic_level(ev: Evaluation | None) -> tuple[bytes, str]:
-    """Diagnostic level and message of the monitor.
-
-    This is the health of the warning function, not the warning itself: any available
-    level (OK .. CRITICAL) is diagnostic OK; UNAVAILABLE is STALE while waiting for the
-    first inputs and ERROR otherwise.
-    """
-    if ev is None:
-        return STALE, "no evaluation yet"
-    text = f"{ev.level.name}: {ev.reason}"
-    if ev.level != Level.UNAVAILABLE:
-        return OK, text
-    if ev.reason.startswith("waiting for input"):
-        return STALE, text
-    return ERROR, text
+    """Diagnostic level (DiagnosticStatus byte) and message of the monitor."""
+    level, text = monitor_health(ev)
+    return _DIAG[level], text
 
 
 def diagnostics(
@@ -335,7 +216,8 @@ def diagnostics(
     arr = DiagnosticArray()
     arr.header.stamp = s_to_stamp(stamp_s)
     for h in inputs:
-        level, message = input_diagnostic_level(h)
+        hl, message = h.level()
+        level = _DIAG[hl]
         arr.status.append(
             DiagnosticStatus(
                 level=level,
@@ -350,6 +232,7 @@ def diagnostics(
                     _kv("rejected", h.rejected),
                     _kv("rejected_since_last_report", h.rejected_recent),
                     _kv("fault", h.fault or "none"),
+                    _kv("fault_code", h.fault_code.name),
                     _kv("stale_timeout_s", h.stale_timeout_s),
                 ],
             )

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Any, NamedTuple
 
 from liftoff_model.table import LiftoffTable
+from liftoff_warning.reasons import InputFault, Reason
 
 INF = math.inf
 
@@ -41,6 +42,15 @@ _OK, _ADVISORY, _WARNING, _CRITICAL, _UNAVAILABLE = (
     Level.UNAVAILABLE,
 )
 _LEVELS = (Level.OK, Level.ADVISORY, Level.WARNING, Level.CRITICAL)
+# plain ints on the hot path (IntFlag operations cost ~1 us each)
+_NO_REASON = Reason.MARGINS_OK
+_SPEED_RATIO, _ROLL_RATIO, _TTL, _ROLL_EXCESS, _HOLDING = (
+    int(Reason.SPEED_RATIO),
+    int(Reason.ROLL_RATIO),
+    int(Reason.TIME_TO_LIFTOFF),
+    int(Reason.ROLL_EXCESS),
+    int(Reason.HOLDING),
+)
 
 
 @dataclass(frozen=True)
@@ -190,6 +200,8 @@ class Evaluation(NamedTuple):
     roll_excess_rad: float = math.nan
     time_to_liftoff_s: float = math.nan
     level_changed: bool = False
+    #: why: :class:`~liftoff_warning.reasons.Reason` bits (``reason`` is the human text)
+    reason_code: int = 0
 
 
 @dataclass
@@ -199,6 +211,7 @@ class _Input:
     value: float = math.nan
     filtered: float = math.nan
     fault: str = ""
+    fault_code: InputFault = InputFault.NONE
     good_run: int = 0
     rejected: int = 0
     backwards_run: int = 0
@@ -236,6 +249,15 @@ class MonitorStats:
     rejected: dict[str, int] = field(default_factory=dict)
     clock_resets: int = 0
     unavailable: int = 0
+    #: refused samples per input and :class:`InputFault`
+    rejected_faults: dict[tuple[str, InputFault], int] = field(default_factory=dict)
+
+    def rejected_by_kind(self) -> dict[str, dict[str, int]]:
+        """``{input: {fault label: count}}`` for every input (empty when none refused)."""
+        out: dict[str, dict[str, int]] = {n: {} for n in LiftoffMonitor.INPUTS}
+        for (name, code), n in self.rejected_faults.items():
+            out[name][code.label] = n
+        return out
 
 
 class LiftoffMonitor:
@@ -304,6 +326,7 @@ class LiftoffMonitor:
             n: {
                 "last_stamp_s": i.last_stamp,
                 "fault": i.fault,
+                "fault_code": i.fault_code,
                 "received": i.received,
                 "rejected": i.rejected,
                 "age_s": self._now - i.last_stamp,
@@ -312,26 +335,64 @@ class LiftoffMonitor:
         }
 
     # -- inputs ---------------------------------------------------------------------------
-    def on_speed(self, stamp_s: float, speed_mps: float) -> Evaluation:
+    # ``fault``: the message conversion (:mod:`liftoff_warning.samples`) refused the field
+    # (zero stamp, "not provided"); the sample is counted and refused with that code.
+    def on_speed(self, stamp_s: float, speed_mps: float, fault: int = 0) -> Evaluation:
         """A speed sample (TwistStamped ``twist.linear.x``)."""
-        self._accept("speed", stamp_s, speed_mps)
+        if fault:
+            self._refuse("speed", stamp_s, InputFault(fault))
+        else:
+            self._accept("speed", stamp_s, speed_mps)
         return self._evaluate(stamp_s)
 
-    def on_yaw_rate(self, stamp_s: float, yaw_rate_rps: float) -> Evaluation:
+    def on_yaw_rate(self, stamp_s: float, yaw_rate_rps: float, fault: int = 0) -> Evaluation:
         """A yaw-rate sample (Imu ``angular_velocity.z``)."""
-        self._accept("yaw_rate", stamp_s, yaw_rate_rps)
+        if fault:
+            self._refuse("yaw_rate", stamp_s, InputFault(fault))
+        else:
+            self._accept("yaw_rate", stamp_s, yaw_rate_rps)
         return self._evaluate(stamp_s)
 
-    def on_roll(self, stamp_s: float, roll_rad: float) -> Evaluation:
+    def on_roll(self, stamp_s: float, roll_rad: float, fault: int = 0) -> Evaluation:
         """A roll sample (from the Imu orientation)."""
-        self._accept("roll", stamp_s, roll_rad)
+        if fault:
+            self._refuse("roll", stamp_s, InputFault(fault))
+        else:
+            self._accept("roll", stamp_s, roll_rad)
         return self._evaluate(stamp_s)
 
-    def on_imu(self, stamp_s: float, yaw_rate_rps: float, roll_rad: float) -> Evaluation:
+    def on_imu(
+        self,
+        stamp_s: float,
+        yaw_rate_rps: float,
+        roll_rad: float,
+        yaw_fault: int = 0,
+        roll_fault: int = 0,
+    ) -> Evaluation:
         """Yaw rate and roll from one IMU message (when both inputs share a topic)."""
-        self._accept("yaw_rate", stamp_s, yaw_rate_rps)
-        self._accept("roll", stamp_s, roll_rad)
+        if yaw_fault:
+            self._refuse("yaw_rate", stamp_s, InputFault(yaw_fault))
+        else:
+            self._accept("yaw_rate", stamp_s, yaw_rate_rps)
+        if roll_fault:
+            self._refuse("roll", stamp_s, InputFault(roll_fault))
+        else:
+            self._accept("roll", stamp_s, roll_rad)
         return self._evaluate(stamp_s)
+
+    def _refuse(self, name: str, stamp_s: float, fault: InputFault) -> None:
+        """Count a sample refused by the conversion.
+
+        A stamp that is finite, positive and newer than the input's last one (a field marked
+        "not provided" on a well-stamped message) advances the input's clock, as a refused
+        value does; a zero or bad stamp advances nothing.
+        """
+        inp = self._in[name]
+        inp.received += 1
+        if 0.0 < stamp_s < INF and stamp_s > inp.last_stamp:
+            inp.last_stamp = stamp_s
+            self._now = max(self._now, stamp_s)
+        self._reject(inp, fault, fault.label)
 
     def check(self, now_s: float) -> Evaluation:
         """Periodic evaluation at ``now_s`` without a new sample (staleness, heartbeat)."""
@@ -355,10 +416,10 @@ class LiftoffMonitor:
             stamp = float(stamp)
             value = float(value)
         except (TypeError, ValueError):
-            self._reject(inp, "not a number")
+            self._reject(inp, InputFault.NOT_A_NUMBER, "not a number")
             return
         if not math.isfinite(stamp):
-            self._reject(inp, "stamp is not finite")
+            self._reject(inp, InputFault.STAMP_NOT_FINITE, "stamp is not finite")
             return
         if stamp <= inp.last_stamp:
             back = inp.last_stamp - stamp
@@ -370,20 +431,26 @@ class LiftoffMonitor:
                 self._level = prev
                 self._accept(name, stamp, value)
                 return
-            what = "duplicated stamp" if back == 0 else f"stamp went back {back:.3f} s"
-            self._reject(inp, what)
+            if back == 0:
+                self._reject(inp, InputFault.DUPLICATED_STAMP, "duplicated stamp")
+            else:
+                self._reject(inp, InputFault.STAMP_BACKWARDS, f"stamp went back {back:.3f} s")
             return
         inp.backwards_run = 0
         lo, hi = self._limits(name)
         if not math.isfinite(value):
             inp.last_stamp = stamp
             self._now = max(self._now, stamp)
-            self._reject(inp, f"value is {value}")
+            self._reject(inp, InputFault.VALUE_NOT_FINITE, f"value is {value}")
             return
         if not lo <= value <= hi:
             inp.last_stamp = stamp
             self._now = max(self._now, stamp)
-            self._reject(inp, f"implausible value {value:.4g} (allowed {lo:g}..{hi:g})")
+            self._reject(
+                inp,
+                InputFault.IMPLAUSIBLE_VALUE,
+                f"implausible value {value:.4g} (allowed {lo:g}..{hi:g})",
+            )
             return
         inp.last_stamp = stamp
         self._now = max(self._now, stamp)
@@ -392,6 +459,7 @@ class LiftoffMonitor:
             inp.good_run += 1
             if inp.good_run >= p.recovery_samples:
                 inp.fault = ""
+                inp.fault_code = InputFault.NONE
         if name == "speed":
             self._speed.update(max(value, 0.0), stamp, p.speed_filter_tau_s, p.trend_filter_tau_s)
         elif name == "roll":
@@ -399,11 +467,15 @@ class LiftoffMonitor:
         else:
             self._update_curvature(stamp)
 
-    def _reject(self, inp: _Input, why: str) -> None:
+    def _reject(self, inp: _Input, code: InputFault, why: str) -> None:
         inp.fault = why
+        inp.fault_code = code
         inp.good_run = 0
         inp.rejected += 1
-        self.stats.rejected[inp.name] = self.stats.rejected.get(inp.name, 0) + 1
+        st = self.stats
+        st.rejected[inp.name] = st.rejected.get(inp.name, 0) + 1
+        key = (inp.name, code)
+        st.rejected_faults[key] = st.rejected_faults.get(key, 0) + 1
 
     def _update_curvature(self, stamp: float) -> None:
         p = self.params
@@ -416,7 +488,7 @@ class LiftoffMonitor:
         self._curv.update(kappa, stamp, p.curvature_filter_tau_s, p.trend_filter_tau_s)
 
     # -- evaluation -----------------------------------------------------------------------
-    def _unavailable_reason(self, now: float) -> str:
+    def _unavailable_reason(self, now: float) -> tuple[str, Reason]:
         p = self.params
         limit = now - p.stale_timeout_s
         sp, yr, ro = self._in["speed"], self._in["yaw_rate"], self._in["roll"]
@@ -429,15 +501,18 @@ class LiftoffMonitor:
             and self._curv.value < INF
             and self._roll.value < INF
         ):
-            return ""  # fast path: everything fresh and finite
+            return "", _NO_REASON  # fast path: everything fresh and finite
         missing = [n for n, i in self._in.items() if i.received == 0]
         if missing:
-            return "waiting for input: " + ", ".join(missing)
+            return "waiting for input: " + ", ".join(missing), Reason.WAITING_FOR_INPUT
         problems = []
+        code = _NO_REASON
         for n, i in self._in.items():
             if i.fault:
                 problems.append(f"{n}: {i.fault}")
+                code |= Reason.INPUT_FAULT
             elif now - i.last_stamp > p.stale_timeout_s:
+                code |= Reason.INPUT_STALE
                 problems.append(
                     f"{n} stale: no message for {now - i.last_stamp:.2f} s "
                     f"(timeout {p.stale_timeout_s:g} s)"
@@ -448,22 +523,23 @@ class LiftoffMonitor:
             and math.isfinite(self._roll.value)
         ):
             problems.append("warming up")
-        return "; ".join(problems)
+            code |= Reason.WARMING_UP
+        return "; ".join(problems), code
 
     def _evaluate(self, now: float) -> Evaluation:
         self.stats.evaluations += 1
         if now < self._now:
             now = self._now
-        why = self._unavailable_reason(now)
+        why, code = self._unavailable_reason(now)
         if why:
-            return self._publish(now, False, _UNAVAILABLE, why, None)
+            return self._publish(now, False, _UNAVAILABLE, why, None, code)
         m = self._margins(now)
         if m is None:
             why = "no liftoff figures for this state (outside the model)"
-            return self._publish(now, False, _UNAVAILABLE, why, None)
-        return self._publish(now, True, m[0], m[1], m[2])
+            return self._publish(now, False, _UNAVAILABLE, why, None, Reason.OUTSIDE_MODEL)
+        return self._publish(now, True, m[0], m[1], m[2], m[3])
 
-    def _margins(self, now: float) -> tuple[Level, str, tuple[Any, ...]] | None:
+    def _margins(self, now: float) -> tuple[Level, str, tuple[Any, ...], int] | None:
         """Level, reason and the margin fields (in :class:`Evaluation` order) at ``now``."""
         p = self.params
         tab = self.table
@@ -494,7 +570,7 @@ class LiftoffMonitor:
         excess = side * (roll - expected)
         ttl = self._time_to_liftoff(v, kappa, a_lift)
 
-        lvl, reason = self._margin_level(speed_ratio, roll_ratio, ttl)
+        lvl, reason, code = self._margin_level(speed_ratio, roll_ratio, ttl)
         # Measured roll well above the model: trailer heavier or higher than configured.
         if a_ratio >= p.roll_excess_min_accel_ratio and excess > max(
             p.roll_excess_rad, p.roll_excess_fraction * abs(expected)
@@ -513,6 +589,7 @@ class LiftoffMonitor:
                 " trailer heavier or higher than configured"
             )
             reason = note if lvl == _OK else f"{reason}; {note}"
+            code |= _ROLL_EXCESS
             lvl = raised
         margin = v_lift - v if v_lift < INF else INF
         fields_ = (
@@ -537,7 +614,7 @@ class LiftoffMonitor:
         for x in fields_:
             if x != x:  # NaN: never a NaN margin marked valid
                 return None
-        return lvl, reason, fields_
+        return lvl, reason, fields_, code
 
     def _thresholds(self) -> tuple[tuple[Level, float, float, float], ...]:
         p = self.params
@@ -558,7 +635,9 @@ class LiftoffMonitor:
             self._thr_for = p
         return self._thr
 
-    def _margin_level(self, speed_ratio: float, roll_ratio: float, ttl: float) -> tuple[Level, str]:
+    def _margin_level(
+        self, speed_ratio: float, roll_ratio: float, ttl: float
+    ) -> tuple[Level, str, int]:
         """Raw level from the thresholds, with hysteresis against the current level."""
         p = self.params
         cur = self._level if self._level != _UNAVAILABLE else _OK
@@ -574,14 +653,18 @@ class LiftoffMonitor:
             hit_t = ttl_gate and ttl <= t_thr
             if hit_s or hit_r or hit_t:
                 hits = []
+                code = 0
                 if hit_s:
                     hits.append(f"speed {speed_ratio:.0%} of liftoff speed")
+                    code |= _SPEED_RATIO
                 if hit_r:
                     hits.append(f"roll {roll_ratio:.0%} of liftoff roll")
+                    code |= _ROLL_RATIO
                 if hit_t:
                     hits.append(f"liftoff predicted in {ttl:.1f} s")
-                return lvl, "; ".join(hits)
-        return _OK, "margins OK"
+                    code |= _TTL
+                return lvl, "; ".join(hits), code
+        return _OK, "margins OK", 0
 
     def _time_to_liftoff(self, v: float, kappa: float, a_lift: float) -> float:
         """Time until speed meets the liftoff speed, extrapolating speed and curvature trends.
@@ -644,7 +727,13 @@ class LiftoffMonitor:
         return hi
 
     def _publish(
-        self, now: float, valid: bool, target: Level, reason: str, margins: tuple[Any, ...] | None
+        self,
+        now: float,
+        valid: bool,
+        target: Level,
+        reason: str,
+        margins: tuple[Any, ...] | None,
+        code: int,
     ) -> Evaluation:
         """Apply the hold time when stepping down; record level changes; build the output."""
         cur = self._level
@@ -660,6 +749,7 @@ class LiftoffMonitor:
             else:
                 new = cur
                 reason = f"holding {cur.name} ({reason})"
+                code |= _HOLDING
         else:
             new = cur
             self._below_since = INF
@@ -680,8 +770,9 @@ class LiftoffMonitor:
                 yaw_rate_rps=i["yaw_rate"].value,
                 roll_rad=i["roll"].value,
                 level_changed=changed,
+                reason_code=int(code),
             )
         else:
-            ev = Evaluation(now, valid, new, reason, *margins, changed)  # type: ignore[call-arg]
+            ev = Evaluation(now, valid, new, reason, *margins, changed, int(code))  # type: ignore[call-arg]
         self._last = ev
         return ev

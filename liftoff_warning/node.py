@@ -56,6 +56,7 @@ from sensor_msgs.msg import Imu
 
 from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError
 from liftoff_warning import conversions as conv
+from liftoff_warning import outputs, samples
 from liftoff_warning.monitor import (
     PARAM_RANGES,
     Evaluation,
@@ -63,7 +64,13 @@ from liftoff_warning.monitor import (
     LiftoffMonitor,
     MonitorParams,
 )
-from liftoff_warning.service import LoadedTable, load_liftoff_table
+from liftoff_warning.reasons import Reason
+from liftoff_warning.service import (
+    CheckClock,
+    InputHealthTracker,
+    LoadedTable,
+    load_liftoff_table,
+)
 
 NODE_NAME = "liftoff_warning_node"
 EXECUTORS = ("events", "single_threaded")
@@ -225,11 +232,7 @@ class LiftoffWarningNode(Node):
         self._pending: _Pending | None = None
         self._table_changes = 0
         self._last_rejected = ""
-        self._last_rejected_count: dict[str, int] = {}
-        self._rate_snapshot: dict[str, tuple[int, float]] = {}
-        self._rates: dict[str, float] = {}
-        self._newest_stamp = -math.inf
-        self._newest_seen_at = math.nan
+        self._check_clock = CheckClock()
         self._closed = False
 
         qos_opts = QoSOverridingOptions.with_default_policies
@@ -248,19 +251,23 @@ class LiftoffWarningNode(Node):
                 f"{self._topics['speed']} (TwistStamped vs Imu)"
             )
         self.shared_imu = self._topics["yaw_rate"] == self._topics["roll"]
-        self.create_subscription(
-            TwistStamped, "speed", self._on_speed, INPUT_QOS, qos_overriding_options=qos_opts()
-        )
+        self._health = InputHealthTracker(self._topics)
+        self._decode_errors = 0
+        # Raw CDR in, raw CDR out: the same field decoding as the offline replay
+        # (liftoff_warning.samples) and a fraction of the CPU of rclpy message objects.
+        roles = [("speed", TwistStamped, samples.SPEED)]
         if self.shared_imu:
-            self.create_subscription(
-                Imu, "yaw_rate", self._on_imu, INPUT_QOS, qos_overriding_options=qos_opts()
-            )
+            roles.append(("yaw_rate", Imu, samples.IMU))
         else:
+            roles += [("yaw_rate", Imu, samples.YAW_RATE), ("roll", Imu, samples.ROLL)]
+        for topic, msg_type, role in roles:
             self.create_subscription(
-                Imu, "yaw_rate", self._on_yaw_rate, INPUT_QOS, qos_overriding_options=qos_opts()
-            )
-            self.create_subscription(
-                Imu, "roll", self._on_roll, INPUT_QOS, qos_overriding_options=qos_opts()
+                msg_type,
+                topic,
+                self._input_callback(role),
+                INPUT_QOS,
+                qos_overriding_options=qos_opts(),
+                raw=True,
             )
 
         self._heartbeat_timer = self.create_timer(
@@ -374,89 +381,48 @@ class LiftoffWarningNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     # -- inputs -----------------------------------------------------------------------------
-    def _on_speed(self, msg: TwistStamped) -> None:
-        t, v = conv.twist_to_speed(msg, self._now_s)
-        self._emit(self._monitor.on_speed(t, v))
+    def _input_callback(self, role: int) -> Any:
+        """Callback for raw CDR of one input role: decode, feed, publish."""
+        type_name = samples.ROLE_TYPES[role]
+        decode, feed, monitor = samples.decode_cdr, samples.feed, self._monitor
+        pub = self._margin_pub.publish
 
-    def _on_yaw_rate(self, msg: Imu) -> None:
-        t, w = conv.imu_to_yaw_rate(msg, self._now_s)
-        self._emit(self._monitor.on_yaw_rate(t, w))
+        def callback(data: bytes) -> None:
+            try:
+                stamp_ns, values = decode(type_name, data)
+            except samples.SampleDecodeError as exc:
+                self._decode_errors += 1
+                self.get_logger().warning(f"dropped a message: {exc}", throttle_duration_sec=5.0)
+                return
+            ev = feed(monitor, role, stamp_ns, values)
+            pub(outputs.margin_cdr(ev, self._frame_id))
+            if ev.level_changed:
+                self._publish_warning(ev)
 
-    def _on_roll(self, msg: Imu) -> None:
-        t, roll = conv.imu_to_roll(msg, self._now_s)
-        self._emit(self._monitor.on_roll(t, roll))
-
-    def _on_imu(self, msg: Imu) -> None:
-        t, w, roll = conv.imu_to_yaw_rate_roll(msg, self._now_s)
-        self._emit(self._monitor.on_imu(t, w, roll))
+        return callback
 
     # -- outputs ----------------------------------------------------------------------------
-    def _emit(self, ev: Evaluation) -> None:
-        self._margin_pub.publish(conv.evaluation_to_margin_msg(ev, self._frame_id))
-        if ev.level_changed:
-            self._publish_warning(ev)
-
     def _publish_warning(self, ev: Evaluation) -> None:
-        self._warning_pub.publish(conv.evaluation_to_warning_msg(ev, self._frame_id))
-
-    def _check_time(self, now: float) -> float:
-        """Time for the heartbeat's ``monitor.check``: the node clock, or later.
-
-        If the sensors stamp ahead of the node clock, ``check(now)`` alone would never see
-        them fall silent; the newest stamp is then extrapolated by the node-clock time
-        elapsed since it was first seen.
-        """
-        status = self._monitor.input_status()
-        newest = max(s["last_stamp_s"] for s in status.values())
-        if newest != self._newest_stamp:
-            self._newest_stamp, self._newest_seen_at = newest, now
-        if not math.isfinite(newest):
-            return now
-        return max(now, newest + (now - self._newest_seen_at))
+        self._warning_pub.publish(outputs.warning_cdr(ev, self._frame_id))
 
     def _on_heartbeat(self) -> None:
-        ev = self._monitor.check(self._check_time(self._now_s()))
+        ev = self._check_clock.heartbeat(self._monitor, self._now_s())
         if ev.level_changed:
-            self._margin_pub.publish(conv.evaluation_to_margin_msg(ev, self._frame_id))
+            self._margin_pub.publish(outputs.margin_cdr(ev, self._frame_id))
         self._publish_warning(ev)
 
     def _on_diagnostics(self) -> None:
         now = self._now_s()
-        status = self._monitor.input_status()
-        inputs = []
-        for name, s in status.items():
-            received, last = s["received"], s["last_stamp_s"]
-            prev = self._rate_snapshot.get(name)
-            if prev is not None and last > prev[1]:
-                self._rates[name] = (received - prev[0]) / (last - prev[1])
-            elif prev is not None and received == prev[0]:
-                self._rates[name] = 0.0
-            if (
-                prev is not None
-                and received > prev[0]
-                and not abs(now - last) <= (self._monitor.params.max_clock_jump_s)
+        inputs = self._health.report(self._monitor, now)
+        for h in inputs:
+            if math.isfinite(h.clock_offset_s) and not (
+                abs(h.clock_offset_s) <= self._monitor.params.stale_timeout_s
             ):
                 self.get_logger().warning(
-                    f"{name}: stamps {last - now:+.1f} s off the node clock while messages "
-                    "arrive (use_sim_time / a /clock source / the sensor's clock?)",
+                    f"{h.name}: stamps {h.clock_offset_s:+.1f} s off the node clock while "
+                    "messages arrive (use_sim_time / a /clock source / the sensor's clock?)",
                     throttle_duration_sec=10.0,
                 )
-            self._rate_snapshot[name] = (received, last)
-            recent = s["rejected"] - self._last_rejected_count.get(name, 0)
-            self._last_rejected_count[name] = s["rejected"]
-            inputs.append(
-                conv.InputHealth(
-                    name=name,
-                    topic=self._topics[name],
-                    received=received,
-                    rejected=s["rejected"],
-                    rejected_recent=recent,
-                    rate_hz=self._rates.get(name, math.nan),
-                    age_s=now - last if math.isfinite(last) else math.inf,
-                    fault=s["fault"],
-                    stale_timeout_s=self._monitor.params.stale_timeout_s,
-                )
-            )
         ev = self._monitor.last
         lookup = None
         if ev is not None and ev.valid and math.isfinite(ev.curvature_per_m):
@@ -495,6 +461,7 @@ class LiftoffWarningNode(Node):
             valid=False,
             level=Level.UNAVAILABLE,
             reason=SHUTDOWN_REASON,
+            reason_code=int(Reason.SHUTDOWN),
         )
         try:
             self._publish_warning(final)

@@ -15,7 +15,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from liftoff_model import build_table, load_trailer
 from liftoff_warning import conversions as conv
+from liftoff_warning import samples
 from liftoff_warning.monitor import Evaluation, Level, LiftoffMonitor, MonitorStats
+from liftoff_warning.reasons import InputFault, Reason
 
 INF, NAN = math.inf, math.nan
 
@@ -88,43 +90,56 @@ def test_degenerate_quaternion_gives_nan(q: tuple[float, ...]) -> None:
 
 
 # -- stamps --------------------------------------------------------------------------------
-def never() -> float:
-    raise AssertionError("the clock must not be read for a stamped message")
+
+
+def _fed(msg, role: int) -> tuple[LiftoffMonitor, object]:
+    """Feed one message through the node's own path: its CDR, decoded and fed."""
+    mon = LiftoffMonitor(build_table(load_trailer("thesis-loaded")))
+    stamp_ns, cols = conv.message_sample(msg)
+    return mon, samples.feed(mon, role, stamp_ns, cols)
 
 
 def test_stamped_inputs_use_the_header_stamp() -> None:
     tw = conv.speed_to_twist(12.25, 7.5)
-    assert conv.twist_to_speed(tw, never) == (12.25, 7.5)
+    stamp_ns, cols = conv.message_sample(tw)
+    assert (samples.stamp_ns_to_s(stamp_ns), cols[0]) == (12.25, 7.5)
     imu = conv.yaw_rate_roll_to_imu(12.5, -0.2, 0.05)
-    t, w, roll = conv.imu_to_yaw_rate_roll(imu, never)
-    assert (t, w) == (12.5, -0.2) and roll == pytest.approx(0.05, abs=1e-15)
-    assert conv.imu_to_yaw_rate(imu, never) == (12.5, -0.2)
-    assert conv.imu_to_roll(imu, never)[1] == pytest.approx(0.05, abs=1e-15)
+    mon, ev = _fed(imu, samples.IMU)
+    st = mon.input_status()
+    assert st["yaw_rate"]["last_stamp_s"] == 12.5 and st["roll"]["last_stamp_s"] == 12.5
+    assert ev.yaw_rate_rps == -0.2 and ev.roll_rad == pytest.approx(0.05, abs=1e-15)
 
 
-def test_zero_stamp_means_node_clock_now() -> None:
-    calls = []
+def test_zero_stamp_is_refused_with_its_own_code() -> None:
+    """A zero stamp: refused (ZERO_STAMP), in the node and offline alike (no clock offline)."""
+    for msg, role, names in (
+        (conv.speed_to_twist(0.0, 3.0), samples.SPEED, ("speed",)),
+        (conv.yaw_rate_roll_to_imu(0.0, 0.1, 0.0), samples.IMU, ("yaw_rate", "roll")),
+    ):
+        mon, ev = _fed(msg, role)
+        assert ev.level == Level.UNAVAILABLE
+        for n in names:
+            assert mon.input_status()[n]["fault_code"] == InputFault.ZERO_STAMP
+            assert mon.input_status()[n]["last_stamp_s"] == -math.inf
+        assert mon.stats.rejected_by_kind()[names[0]] == {"zero stamp": 1}
 
-    def clock() -> float:
-        calls.append(1)
-        return 42.5
 
-    assert conv.twist_to_speed(conv.speed_to_twist(0.0, 3.0), clock) == (42.5, 3.0)
-    t, w, roll = conv.imu_to_yaw_rate_roll(conv.yaw_rate_roll_to_imu(0.0, 0.1, 0.0), clock)
-    assert (t, w, roll) == (42.5, 0.1, 0.0)
-    assert len(calls) == 2  # one clock read per message, also for the shared IMU
-
-
-def test_absent_imu_fields_give_nan() -> None:
+def test_absent_imu_fields_are_not_provided() -> None:
+    """REP 145: covariance[0] = -1 marks the field as not provided (defect 1 of issue 8)."""
     imu = conv.yaw_rate_roll_to_imu(1.0, 0.1, 0.2)
     imu.orientation_covariance[0] = -1.0
-    assert math.isnan(conv.imu_to_roll(imu, never)[1])
-    assert conv.imu_to_yaw_rate(imu, never)[1] == 0.1
+    mon, ev = _fed(imu, samples.IMU)
+    st = mon.input_status()
+    assert st["roll"]["fault_code"] == InputFault.NOT_PROVIDED
+    assert st["yaw_rate"]["fault_code"] == InputFault.NONE
+    assert st["roll"]["last_stamp_s"] == 1.0  # a well-stamped message: its clock advances
     imu.angular_velocity_covariance[0] = -1.0
-    assert math.isnan(conv.imu_to_yaw_rate(imu, never)[1])
+    mon, ev = _fed(imu, samples.YAW_RATE)
+    assert mon.input_status()["yaw_rate"]["fault_code"] == InputFault.NOT_PROVIDED
     unset = conv.yaw_rate_roll_to_imu(1.0, 0.1, 0.0)
     unset.orientation.w = 0.0  # all-zero quaternion (a driver that never fills it)
-    assert math.isnan(conv.imu_to_roll(unset, never)[1])
+    mon, _ev = _fed(unset, samples.ROLL)
+    assert mon.input_status()["roll"]["fault_code"] == InputFault.VALUE_NOT_FINITE
 
 
 @pytest.mark.parametrize(
@@ -274,7 +289,9 @@ def health(**changes: Any) -> conv.InputHealth:
         rate_hz=50.0,
         age_s=0.01,
         fault="",
+        fault_code=InputFault.NONE,
         stale_timeout_s=0.5,
+        clock_offset_s=math.nan,
     )
     return conv.InputHealth(**{**base, **changes})
 
@@ -285,13 +302,15 @@ def health(**changes: Any) -> conv.InputHealth:
         ({}, DiagnosticStatus.OK, "50.0 msg/s"),
         ({"received": 0, "age_s": INF}, DiagnosticStatus.STALE, "no message"),
         ({"fault": "value is nan"}, DiagnosticStatus.ERROR, "value is nan"),
-        ({"age_s": 0.8}, DiagnosticStatus.ERROR, "stale"),
+        ({"age_s": 0.8}, DiagnosticStatus.ERROR, "no message for 0.80 s"),
+        # O2: messages arrive, but stamped 2 s behind the clock
+        ({"age_s": 2.0, "clock_offset_s": -2.0}, DiagnosticStatus.ERROR, "2.00 s behind"),
         ({"rejected": 3, "rejected_recent": 2}, DiagnosticStatus.WARN, "2 rejected"),
     ],
 )
 def test_input_diagnostic_levels(changes: dict[str, object], level: bytes, text: str) -> None:
-    got, message = conv.input_diagnostic_level(health(**changes))
-    assert got == level and text in message
+    got, message = health(**changes).level()
+    assert conv._DIAG[got] == level and text in message
 
 
 def test_diagnostic_array() -> None:
@@ -333,9 +352,18 @@ def test_diagnostic_array() -> None:
         "t", "preset t", (), 0.02, table.min_radius_m, 0, "", table.lookup(-0.5)
     )
     assert conv.solver_diagnostic_level(tight)[0] == DiagnosticStatus.WARN
-    bad = sample_evaluation(level=Level.UNAVAILABLE, valid=False, reason="speed stale: ...")
+    bad = sample_evaluation(
+        level=Level.UNAVAILABLE,
+        valid=False,
+        reason="speed stale: ...",
+        reason_code=int(Reason.INPUT_STALE),
+    )
     assert conv.monitor_diagnostic_level(bad)[0] == DiagnosticStatus.ERROR
-    waiting = sample_evaluation(level=Level.UNAVAILABLE, reason="waiting for input: roll")
+    waiting = sample_evaluation(
+        level=Level.UNAVAILABLE,
+        reason="waiting for input: roll",
+        reason_code=int(Reason.WAITING_FOR_INPUT),
+    )
     assert conv.monitor_diagnostic_level(waiting)[0] == DiagnosticStatus.STALE
     assert conv.monitor_diagnostic_level(None)[0] == DiagnosticStatus.STALE
 
@@ -349,5 +377,6 @@ def test_evaluation_fields_are_all_mapped() -> None:
         "reason",
         "turn_direction",
         "level_changed",
+        "reason_code",  # in LiftoffWarning
     }
     assert numeric == set(MARGIN_FIELDS.values())

@@ -71,6 +71,7 @@ EXPECTED_FIELDS = {
         "speed_ratio": "double",
         "roll_ratio": "double",
         "time_to_liftoff": "double",
+        "reason_code": "uint32",
     },
     "DriveTruth": {
         "header": "std_msgs/Header",

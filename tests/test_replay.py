@@ -8,6 +8,7 @@ the offline replay of the same bag.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import signal
@@ -25,7 +26,7 @@ from liftoff_model.table import LiftoffTable
 from liftoff_warning import conversions as conv
 from liftoff_warning import replay
 from liftoff_warning.bagio import BagWriter, DefinitionLibrary, iter_decoded, iter_raw, list_topics
-from liftoff_warning.monitor import Evaluation, Level, LiftoffMonitor, MonitorParams
+from liftoff_warning.monitor import Level, LiftoffMonitor, MonitorParams
 from liftoff_warning.replay import (
     ReplayError,
     TopicMap,
@@ -198,12 +199,12 @@ def test_auto_detect_and_explicit_map(ramp_bag: Path, table: LiftoffTable, tmp_p
     two = tmp_path / "two.mcap"
     write_drive(two, table, seconds=1.0, imu_topics=("/imu/yaw", "/imu/roll"), extra_twist=True)
     infos2 = list_topics(two)
-    with pytest.raises(
-        ReplayError,
-        match=r"2 geometry_msgs/msg/TwistStamped topics could be "
-        r"speed \(/cmd_vel_stamped, /vehicle/speed\)",
-    ):
-        resolve_topic_map(infos2)
+    # two TwistStamped topics, one named like the role: the name decides (issue 8, defect 3);
+    # /imu/roll is named like the roll, the other Imu topic is left for the yaw rate
+    assert resolve_topic_map(infos2) == TopicMap(SPEED, "/imu/yaw", "/imu/roll", TRUTH)
+    infos2 = [
+        dataclasses.replace(i, topic="/imu/other") if i.topic == "/imu/roll" else i for i in infos2
+    ]
     with pytest.raises(ReplayError, match="2 sensor_msgs/msg/Imu topics could be yaw_rate"):
         resolve_topic_map(infos2, {"speed": SPEED})
     tm = resolve_topic_map(
@@ -224,6 +225,50 @@ def test_auto_detect_and_explicit_map(ramp_bag: Path, table: LiftoffTable, tmp_p
         resolve_topic_map(infos2, {"speed": "/nope"})
     with pytest.raises(ReplayError, match="has type sensor_msgs/msg/Imu, speed needs"):
         resolve_topic_map(infos2, {"speed": "/imu/yaw"})
+
+
+def _infos(*pairs: tuple[str, str]) -> list:
+    from liftoff_warning.bagio import TopicInfo
+
+    return [TopicInfo(t, ty, 10, "cdr", "ros2msg", "", "", "sensor") for t, ty in pairs]
+
+
+TW, IM = "geometry_msgs/msg/TwistStamped", "sensor_msgs/msg/Imu"
+
+
+def test_topics_named_like_the_node_inputs_need_no_map() -> None:
+    """Defect 3 of issue 8: /speed, /yaw_rate, /roll (the node's own input names)."""
+    infos = _infos(("/speed", TW), ("/yaw_rate", IM), ("/roll", IM), ("/cmd", TW))
+    assert resolve_topic_map(infos) == TopicMap("/speed", "/yaw_rate", "/roll", None)
+    # 'imu' names both IMU roles; the namespace does not matter
+    infos = _infos(("/truck/speed", TW), ("/trailer/imu", IM), ("/cab/imu_raw", IM))
+    assert resolve_topic_map(infos) == TopicMap("/truck/speed", "/trailer/imu", "/trailer/imu")
+    # only the roll named: yaw rate takes the one Imu topic left, or shares the roll's
+    infos = _infos(("/v", TW), ("/x/roll", IM), ("/y", IM))
+    assert resolve_topic_map(infos) == TopicMap("/v", "/y", "/x/roll")
+    assert resolve_topic_map(_infos(("/v", TW), ("/x/roll", IM))).shared_imu
+    # a name of the wrong type does not count
+    infos = _infos(("/speed", IM), ("/v", TW))
+    assert resolve_topic_map(infos) == TopicMap("/v", "/speed", "/speed")
+
+
+def test_two_topics_named_like_a_role_are_an_error_listing_them() -> None:
+    infos = _infos(("/a/speed", TW), ("/b/speed", TW), ("/imu", IM))
+    with pytest.raises(
+        ReplayError, match=r"2 .*TwistStamped topics are named 'speed'.*/a/speed, /b/speed"
+    ):
+        resolve_topic_map(infos)
+    infos = _infos(("/s", TW), ("/a/imu", IM), ("/b/imu", IM))
+    with pytest.raises(ReplayError, match=r"named 'imu' and could be yaw_rate \(/a/imu, /b/imu\)"):
+        resolve_topic_map(infos)
+
+
+def test_cli_named_topics_exit_2_when_ambiguous(tmp_path, table: LiftoffTable, capsys) -> None:
+    bag = tmp_path / "amb.mcap"
+    write_drive(bag, table, seconds=1.0, imu_topics=("/a/imu", "/b/imu"))
+    assert replay.main([str(bag)]) == 2
+    err = capsys.readouterr().err
+    assert "/a/imu, /b/imu" in err and "Traceback" not in err
 
 
 # -- offline replay ---------------------------------------------------------------------
@@ -327,40 +372,6 @@ def test_output_bag_is_what_the_node_publishes(ramp_bag: Path, ramp_result) -> N
     assert [w.log_time_ns for w in warn] == sorted(w.log_time_ns for w in warn)
 
 
-def test_margin_encoder_matches_rclpy() -> None:
-    import io
-
-    from liftoff_msgs.msg import LiftoffMargin
-    from rclpy.serialization import deserialize_message
-
-    enc = replay._Outputs(BagWriter(io.BytesIO()), "base_link")
-    assert enc._fast is not None, "fast LiftoffMargin encoding fell back to rclpy"
-    rng = np.random.default_rng(7)
-    specials = [math.nan, math.inf, -math.inf, 0.0, -0.0, 1e-300]
-    skip = ("stamp_s", "valid", "level", "reason", "turn_direction", "level_changed")
-    float_names = [n for n in Evaluation._fields if n not in skip]
-    for i in range(50):
-        vals = {
-            f: (specials[i % 6] if i % 3 == 0 else float(rng.normal(0, 50))) for f in float_names
-        }
-        ev = Evaluation(
-            stamp_s=1000.0 + i * 0.01337,
-            valid=bool(i % 2),
-            level=list(Level)[i % 5],
-            reason="r",
-            turn_direction=(i % 3) - 1,
-            **vals,
-        )
-        got = deserialize_message(enc.margin_cdr(ev), LiftoffMargin)
-        want = conv.evaluation_to_margin_msg(ev, "base_link")
-        for name in want.get_fields_and_field_types():
-            a, b = getattr(got, name), getattr(want, name)
-            if isinstance(a, float) and math.isnan(b):
-                assert math.isnan(a), name
-            else:
-                assert a == b, name
-
-
 def test_deterministic(tmp_path, ramp_bag: Path, table: LiftoffTable) -> None:
     a = replay_offline(ramp_bag, table, output=tmp_path / "a" / "out.mcap")
     b = replay_offline(ramp_bag, table, output=tmp_path / "b" / "out.mcap")
@@ -396,12 +407,12 @@ def test_rejected_inputs_counted_by_reason(tmp_path, table: LiftoffTable) -> Non
     )
     r = replay_offline(bag, table)
     assert r.rejected == {
-        "speed": {"implausible value": 2, "value is nan": 1, "duplicated stamp": 1},
+        "speed": {"implausible value": 2, "value is not finite": 1, "duplicated stamp": 1},
         "yaw_rate": {},
         "roll": {},
     }
     assert (
-        "inputs rejected  speed 4 (implausible value: 2, value is nan: 1, duplicated "
+        "inputs rejected  speed 4 (implausible value: 2, value is not finite: 1, duplicated "
         "stamp: 1)" in r.text()
     )
     assert r.truth_topic is None and "no truth topic" in r.text()
@@ -565,11 +576,13 @@ def test_cli_subprocess_no_traceback(tmp_path) -> None:
 
 def test_main_job(tmp_path, ramp_bag: Path, monkeypatch, capsys) -> None:
     (tmp_path / "bags").mkdir()
-    monkeypatch.setattr(replay, "_repo_root", lambda: tmp_path)
-    assert replay.main_job() == 2
+    from liftoff_warning.tools import demo
+
+    monkeypatch.setattr(demo, "_repo_root", lambda: tmp_path)
+    assert demo.main([]) == 2
     assert "no drive to replay" in capsys.readouterr().err
     (tmp_path / "bags" / "other-drive.mcap").write_bytes(ramp_bag.read_bytes())
-    assert replay.main_job() == 0
+    assert demo.main([]) == 0
     out = capsys.readouterr().out
     assert "ramp-too-fast-loaded-left.mcap not found; replaying other-drive.mcap" in out
     assert "first CRITICAL" in out
@@ -590,7 +603,9 @@ def test_progress_bar_only_on_a_tty(tmp_path, ramp_bag: Path, table, monkeypatch
             return True
 
     stream = Tty()
-    bar = replay._Progress(stream, "x")
+    from liftoff_warning.replay import cli
+
+    bar = cli._Progress(stream, "x")
     bar.last = -1e9
     bar(50, 200)
     assert "[#######" in stream.getvalue() and "25% 50/200 msgs" in stream.getvalue()
@@ -600,7 +615,7 @@ def test_progress_bar_only_on_a_tty(tmp_path, ramp_bag: Path, table, monkeypatch
     replay_offline(ramp_bag, table, progress=lambda d, t: calls.append((d, t)))
     assert calls and calls[-1] == (2100, 2100)
     # the CLI shows it only for big files on a TTY, never with --quiet
-    monkeypatch.setattr(replay, "PROGRESS_MIN_BYTES", 1)
+    monkeypatch.setattr(cli, "PROGRESS_MIN_BYTES", 1)
     monkeypatch.setattr(sys, "stderr", Tty())
     assert replay.main([str(ramp_bag), "--quiet"]) == 0
     assert sys.stderr.getvalue() == ""
@@ -737,6 +752,6 @@ def test_live_without_a_node_is_a_clear_error(ramp_bag: Path, capsys) -> None:
 
 @pytest.mark.parametrize("bag", BAGS, ids=lambda p: p.stem)
 def test_fast_truth_scan_equals_full_decode(bag):
-    from liftoff_warning.replay import _truth_liftoff_decoded, truth_liftoff
+    from liftoff_warning.replay.truth import _truth_liftoff_decoded, truth_liftoff
 
     assert truth_liftoff(bag, "/truth") == _truth_liftoff_decoded(bag, "/truth")

@@ -25,3 +25,8 @@ float64 speed_ratio
 float64 roll_ratio
 # Time until liftoff extrapolated from current speed and curvature trends (s); inf when not approaching liftoff.
 float64 time_to_liftoff
+# Why, as a code: bits of liftoff_warning.reasons.Reason (0 = margins comfortable; 1 speed ratio,
+# 2 roll ratio, 4 time to liftoff, 8 roll above the model, 16 holding a level, 256 waiting for
+# input, 512 input refused, 1024 input stale, 2048 warming up, 4096 outside the model,
+# 8192 shutting down). `reason` is the same in words.
+uint32 reason_code
