@@ -104,7 +104,7 @@ def test_stamped_inputs_use_the_header_stamp() -> None:
     stamp_ns, cols = conv.message_sample(tw)
     assert (samples.stamp_ns_to_s(stamp_ns), cols[0]) == (12.25, 7.5)
     imu = conv.yaw_rate_roll_to_imu(12.5, -0.2, 0.05)
-    mon, ev = _fed(imu, samples.IMU)
+    mon, _ = _fed(imu, samples.IMU)
     st = mon.input_status()
     assert st["yaw_rate"]["last_stamp_s"] == 12.5 and st["roll"]["last_stamp_s"] == 12.5
     assert ev.yaw_rate_rps == -0.2 and ev.roll_rad == pytest.approx(0.05, abs=1e-15)
@@ -128,13 +128,13 @@ def test_absent_imu_fields_are_not_provided() -> None:
     """REP 145: covariance[0] = -1 marks the field as not provided (defect 1 of issue 8)."""
     imu = conv.yaw_rate_roll_to_imu(1.0, 0.1, 0.2)
     imu.orientation_covariance[0] = -1.0
-    mon, ev = _fed(imu, samples.IMU)
+    mon, _ = _fed(imu, samples.IMU)
     st = mon.input_status()
     assert st["roll"]["fault_code"] == InputFault.NOT_PROVIDED
     assert st["yaw_rate"]["fault_code"] == InputFault.NONE
     assert st["roll"]["last_stamp_s"] == 1.0  # a well-stamped message: its clock advances
     imu.angular_velocity_covariance[0] = -1.0
-    mon, ev = _fed(imu, samples.YAW_RATE)
+    mon, _ = _fed(imu, samples.YAW_RATE)
     assert mon.input_status()["yaw_rate"]["fault_code"] == InputFault.NOT_PROVIDED
     unset = conv.yaw_rate_roll_to_imu(1.0, 0.1, 0.0)
     unset.orientation.w = 0.0  # all-zero quaternion (a driver that never fills it)

@@ -202,11 +202,11 @@ def test_auto_detect_and_explicit_map(ramp_bag: Path, table: LiftoffTable, tmp_p
     # two TwistStamped topics, one named like the role: the name decides (issue 8, defect 3);
     # /imu/roll is named like the roll, the other Imu topic is left for the yaw rate
     assert resolve_topic_map(infos2) == TopicMap(SPEED, "/imu/yaw", "/imu/roll", TRUTH)
-    infos2 = [
+    unnamed = [
         dataclasses.replace(i, topic="/imu/other") if i.topic == "/imu/roll" else i for i in infos2
     ]
     with pytest.raises(ReplayError, match="2 sensor_msgs/msg/Imu topics could be yaw_rate"):
-        resolve_topic_map(infos2, {"speed": SPEED})
+        resolve_topic_map(unnamed, {"speed": SPEED})
     tm = resolve_topic_map(
         infos2, parse_topic_map("speed=/vehicle/speed,yaw_rate=/imu/yaw,roll=/imu/roll")
     )
