@@ -54,6 +54,10 @@ class FieldSpec:
     aliases: tuple[str, ...] = ()
     allow_low: bool = True
     weight: bool = False  # accepts a mass too (times g)
+    #: attribute of :class:`Trailer` / :class:`HungCargo` that holds the value
+    attr: str = ""
+    #: positions inside a tuple-valued attribute (an inertia matrix), else ()
+    at: tuple[tuple[int, ...], ...] = ()
 
     def describe_range(self) -> str:
         lo = "[" if self.allow_low else "("
@@ -71,7 +75,40 @@ def _f(
     allow_low: bool = True,
     weight: bool = False,
 ) -> FieldSpec:
-    return FieldSpec(name, symbol, unit, low, high, meaning, aliases, allow_low, weight)
+    attr, at = _ATTRS[symbol]
+    return FieldSpec(name, symbol, unit, low, high, meaning, aliases, allow_low, weight, attr, at)
+
+
+# Where each thesis symbol lives in the dataclasses (trailer.py); the only such mapping.
+_ATTRS: dict[str, tuple[str, tuple[tuple[int, ...], ...]]] = {
+    "L": ("kingpin_to_roll_centre_m", ()),
+    "a": ("cg_long_m", ()),
+    "T": ("track_width_m", ()),
+    "t": ("cg_lat_m", ()),
+    "d": ("fifth_wheel_over_roll_centre_m", ()),
+    "p": ("roll_centre_over_undercarriage_cg_m", ()),
+    "h": ("cg_height_m", ()),
+    "q": ("roll_centre_height_m", ()),
+    "k0": ("roll_stiffness_nm_per_rad", ()),
+    "W_C": ("box_weight_n", ()),
+    "W_U": ("undercarriage_weight_n", ()),
+    "I_C11": ("box_inertia_kgm2", ((0, 0),)),
+    "I_C22": ("box_inertia_kgm2", ((1, 1),)),
+    "I_C33": ("box_inertia_kgm2", ((2, 2),)),
+    "I_C12": ("box_inertia_kgm2", ((0, 1), (1, 0))),
+    "I_C13": ("box_inertia_kgm2", ((0, 2), (2, 0))),
+    "I_C23": ("box_inertia_kgm2", ((1, 2), (2, 1))),
+    "I_Q11": ("undercarriage_inertia_kgm2", ((0,),)),
+    "I_Q22": ("undercarriage_inertia_kgm2", ((1,),)),
+    "I_Q33": ("undercarriage_inertia_kgm2", ((2,),)),
+    "I_Q13": ("undercarriage_inertia_kgm2", ((3,),)),
+    "g": ("gravity_mps2", ()),
+    "W_E": ("weight_n", ()),
+    "b": ("long_pos_m", ()),
+    "f": ("lat_pos_m", ()),
+    "l": ("cord_length_m", ()),
+    "H": ("height_m", ()),
+}
 
 
 #: Trailer fields: descriptive name, thesis symbol, SI unit, allowed range, meaning.
@@ -270,7 +307,7 @@ CARGO_FIELDS: tuple[FieldSpec, ...] = (
         5.0,
         "length from the hanging point to the cargo's centre of gravity",
     ),
-    _f("height", "H", "m", -1.0, 6.0, "height of the hanging point over the fifth wheel"),
+    _f("height", "H", "m", -1.0, 10.0, "height of the hanging point over the fifth wheel"),
 )
 
 _OPTIONAL_DEFAULTS = {
@@ -380,6 +417,33 @@ def _resolve(
     return out
 
 
+def _build(specs: Iterable[FieldSpec], values: Mapping[str, float]) -> dict[str, Any]:
+    """Dataclass keyword arguments from SI values by symbol, through each spec's ``attr``."""
+    kw: dict[str, Any] = {}
+    nested: dict[str, dict[tuple[int, ...], float]] = {}
+    for spec in specs:
+        if spec.at:
+            for pos in spec.at:
+                nested.setdefault(spec.attr, {})[pos] = values[spec.symbol]
+        else:
+            kw[spec.attr] = values[spec.symbol]
+    for attr, cells in nested.items():
+        if len(next(iter(cells))) == 1:
+            kw[attr] = tuple(cells[(i,)] for i in range(len(cells)))
+        else:
+            n = 1 + max(p[0] for p in cells)
+            kw[attr] = tuple(tuple(cells[(i, j)] for j in range(n)) for i in range(n))
+    return kw
+
+
+def _read(spec: FieldSpec, obj: Any) -> float:
+    """The SI value of ``spec`` in a :class:`Trailer` or :class:`HungCargo`."""
+    v = getattr(obj, spec.attr)
+    for i in spec.at[0] if spec.at else ():
+        v = v[i]
+    return float(v)
+
+
 def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
     """Build and validate a :class:`Trailer` from a parsed TOML document."""
     allowed_top = {"name", "description", "source", "trailer", "hung_cargo"}
@@ -413,36 +477,10 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
                 f"{where[:-1]}: missing field(s): "
                 + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
             )
-        cargos.append(
-            HungCargo(
-                weight_n=cv["W_E"],
-                long_pos_m=cv["b"],
-                lat_pos_m=cv["f"],
-                cord_length_m=cv["l"],
-                height_m=cv["H"],
-            )
-        )
-    v = values
+        cargos.append(HungCargo(**_build(CARGO_FIELDS, cv)))
     trailer = Trailer(
-        kingpin_to_roll_centre_m=v["L"],
-        cg_long_m=v["a"],
-        track_width_m=v["T"],
-        cg_lat_m=v["t"],
-        fifth_wheel_over_roll_centre_m=v["d"],
-        roll_centre_over_undercarriage_cg_m=v["p"],
-        cg_height_m=v["h"],
-        roll_centre_height_m=v["q"],
-        roll_stiffness_nm_per_rad=v["k0"],
-        box_weight_n=v["W_C"],
-        undercarriage_weight_n=v["W_U"],
-        box_inertia_kgm2=(
-            (v["I_C11"], v["I_C12"], v["I_C13"]),
-            (v["I_C12"], v["I_C22"], v["I_C23"]),
-            (v["I_C13"], v["I_C23"], v["I_C33"]),
-        ),
-        undercarriage_inertia_kgm2=(v["I_Q11"], v["I_Q22"], v["I_Q33"], v["I_Q13"]),
+        **_build(TRAILER_FIELDS, values),
         hung_cargos=tuple(cargos),
-        gravity_mps2=v["g"],
         name=str(data.get("name", name)),
     )
     validate_trailer(trailer)
@@ -588,47 +626,11 @@ def load_trailer(source: str | Path = DEFAULT_PRESET, overrides: Iterable[str] =
 
 def trailer_to_dict(trailer: Trailer) -> dict[str, Any]:
     """A TOML/JSON-ready document in SI units that :func:`trailer_from_dict` reads back."""
-    tr = trailer
-    i = tr.box_inertia_kgm2
-    q = tr.undercarriage_inertia_kgm2
-    si = {
-        "L": tr.kingpin_to_roll_centre_m,
-        "a": tr.cg_long_m,
-        "T": tr.track_width_m,
-        "t": tr.cg_lat_m,
-        "d": tr.fifth_wheel_over_roll_centre_m,
-        "p": tr.roll_centre_over_undercarriage_cg_m,
-        "h": tr.cg_height_m,
-        "q": tr.roll_centre_height_m,
-        "k0": tr.roll_stiffness_nm_per_rad,
-        "W_C": tr.box_weight_n,
-        "W_U": tr.undercarriage_weight_n,
-        "I_C11": i[0][0],
-        "I_C22": i[1][1],
-        "I_C33": i[2][2],
-        "I_C12": i[0][1],
-        "I_C13": i[0][2],
-        "I_C23": i[1][2],
-        "I_Q11": q[0],
-        "I_Q22": q[1],
-        "I_Q33": q[2],
-        "I_Q13": q[3],
-        "g": tr.gravity_mps2,
-    }
-    specs = {s.symbol: s for s in TRAILER_FIELDS}
-    trailer_sec = {specs[k].name: f"{v!r} {specs[k].unit}" for k, v in si.items()}
-    cargos = []
-    for c in tr.hung_cargos:
-        cs = {s.symbol: s for s in CARGO_FIELDS}
-        cv = {
-            "W_E": c.weight_n,
-            "b": c.long_pos_m,
-            "f": c.lat_pos_m,
-            "l": c.cord_length_m,
-            "H": c.height_m,
-        }
-        cargos.append({cs[k].name: f"{v!r} {cs[k].unit}" for k, v in cv.items()})
-    doc: dict[str, Any] = {"name": tr.name, "trailer": trailer_sec}
+    trailer_sec = {s.name: f"{_read(s, trailer)!r} {s.unit}" for s in TRAILER_FIELDS}
+    cargos = [
+        {s.name: f"{_read(s, c)!r} {s.unit}" for s in CARGO_FIELDS} for c in trailer.hung_cargos
+    ]
+    doc: dict[str, Any] = {"name": trailer.name, "trailer": trailer_sec}
     if cargos:
         doc["hung_cargo"] = cargos
     return doc
