@@ -5,8 +5,9 @@ Measured in one run, for each executor of the node (``events`` and ``single_thre
 1. latency input -> margin (TwistStamped in, LiftoffMargin out, ping-pong) against a bare
    relay node (TwistStamped in, TwistStamped out) started the same way, same executor:
    medians and the ratio (target: ours <= 1.5x the relay);
-2. CPU of the node process fed speed at 100 Hz and one IMU at 400 Hz for ~10 s (target
-   < 25 % of one core);
+2. CPU of the node process fed speed at 100 Hz and one IMU at 400 Hz for ~10 s, against a
+   bare relay (raw CDR in, one raw message out per input) at the same rates, alternating
+   runs in the same process tree: medians and the ratio (target: ours <= 1.3x the relay);
 3. 1 kHz on every input (speed, yaw_rate, roll: 3000 msg/s in): margins counted against
    inputs sent, with the node's default sensor-data input QoS (best effort, depth 5) and
    with the inputs overridden to reliable, depth 1000 (target: zero dropped); losses are
@@ -88,8 +89,12 @@ def relay_main(executor: str) -> int:
         signal.signal(sig, lambda s, f: stop.append(s))
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = Node("bare_relay")
+    # Raw CDR in and out, one message out per message in (the node's own pattern): the
+    # cheapest relay rclpy allows, so the CPU ratio is against the hardest baseline.
     pub = node.create_publisher(TwistStamped, "relayed", MARGIN_QOS)
-    node.create_subscription(TwistStamped, "speed", pub.publish, qos_profile_sensor_data)
+    pub_imu = node.create_publisher(Imu, "relayed_imu", MARGIN_QOS)
+    node.create_subscription(TwistStamped, "speed", pub.publish, qos_profile_sensor_data, raw=True)
+    node.create_subscription(Imu, "imu", pub_imu.publish, qos_profile_sensor_data, raw=True)
     ex = EventsExecutor() if executor == "events" else SingleThreadedExecutor()
     ex.add_node(node)
     try:
@@ -203,6 +208,10 @@ class Rig:
         else:
             self.sub = self.node.create_subscription(
                 TwistStamped, f"{ns}/relayed", self._on_reply, MARGIN_QOS
+            )
+            # the relay's IMU copies are delivered too, as the node's margins are
+            self.sub_imu = self.node.create_subscription(
+                Imu, f"{ns}/relayed_imu", lambda m: None, MARGIN_QOS
             )
 
     def _on_reply(self, msg: Any) -> None:
@@ -359,25 +368,50 @@ def input_streams(
 
 
 # -- 2: CPU -------------------------------------------------------------------------------------
-def bench_cpu(executor: str, duration: float) -> dict[str, Any]:
-    node = start_node("/bench_cpu", executor, ["-r", "yaw_rate:=imu", "-r", "roll:=imu"])
-    rig = Rig("/bench_cpu", ["imu"])
-    try:
-        assert rig.wait_matched(), node.stderr
-        paced(rig, 1.0, input_streams(rig, 100.0, 400.0))  # warm-up
-        c0, t0, n0 = node.cpu_s(), time.perf_counter(), rig.count
-        sent, _ = paced(rig, duration, input_streams(rig, 100.0, 400.0))
-        c1, t1 = node.cpu_s(), time.perf_counter()
-        rig.spin_until(lambda: False, 0.1)
-        return {
-            "duration_s": t1 - t0,
-            "inputs_sent": sent,
-            "margins": rig.count - n0,
-            "node_cpu_percent_of_one_core": 100.0 * (c1 - c0) / (t1 - t0),
-        }
-    finally:
-        rig.close()
-        node.stop()
+def _cpu_of(child: Child, rig: Rig, duration: float) -> tuple[float, float, int]:
+    """CPU % of one core of ``child`` fed 100 Hz speed + 400 Hz IMU for ``duration`` s."""
+    assert rig.wait_matched(), child.stderr
+    paced(rig, 1.0, input_streams(rig, 100.0, 400.0))  # warm-up
+    c0, t0 = child.cpu_s(), time.perf_counter()
+    sent, _ = paced(rig, duration, input_streams(rig, 100.0, 400.0))
+    c1, t1 = child.cpu_s(), time.perf_counter()
+    rig.spin_until(lambda: False, 0.1)
+    return 100.0 * (c1 - c0) / (t1 - t0), t1 - t0, sent
+
+
+def bench_cpu(executor: str, duration: float, rounds: int = 2) -> dict[str, Any]:
+    """The node's CPU against a bare raw relay at the same rates, alternating, same run."""
+    node_pct: list[float] = []
+    relay_pct: list[float] = []
+    sent = 0
+    dur = 0.0
+    for _ in range(rounds):
+        node = start_node("/bench_cpu", executor, ["-r", "yaw_rate:=imu", "-r", "roll:=imu"])
+        rig = Rig("/bench_cpu", ["imu"])
+        try:
+            pct, dur, sent = _cpu_of(node, rig, duration)
+            node_pct.append(pct)
+        finally:
+            rig.close()
+            node.stop()
+        relay = start_relay("/bench_cpu_relay", executor)
+        rig = Rig("/bench_cpu_relay", ["imu"], reply="relayed")
+        try:
+            pct, _, _ = _cpu_of(relay, rig, duration)
+            relay_pct.append(pct)
+        finally:
+            rig.close()
+            relay.stop()
+    node_m, relay_m = statistics.median(node_pct), statistics.median(relay_pct)
+    return {
+        "duration_s": dur,
+        "inputs_sent": sent,
+        "node_cpu_percent_of_one_core": node_m,
+        "relay_cpu_percent_of_one_core": relay_m,
+        "ratio": node_m / relay_m if relay_m > 0 else math.inf,
+        "node_runs": node_pct,
+        "relay_runs": relay_pct,
+    }
 
 
 # -- 3: 1 kHz on every input --------------------------------------------------------------------
@@ -519,8 +553,10 @@ def report(res: dict[str, Any]) -> str:
             f"{la['node_p90_ms']:.3f}, p99 {la['node_p99_ms']:.3f}); bare relay "
             f"{la['relay_median_ms']:.3f} ms (p90 {la['relay_p90_ms']:.3f}); ratio "
             f"{la['ratio_median']:.2f}x (target <= 1.5x)",
-            f"  2 CPU at 100 Hz speed + 400 Hz IMU: {cpu['node_cpu_percent_of_one_core']:.1f} % "
-            f"of one core over {cpu['duration_s']:.1f} s (target < 25 %)",
+            f"  2 CPU at 100 Hz speed + 400 Hz IMU: node {cpu['node_cpu_percent_of_one_core']:.1f}"
+            f" %, bare raw relay {cpu['relay_cpu_percent_of_one_core']:.1f} % of one core "
+            f"(medians of {len(cpu['node_runs'])} alternating runs of {cpu['duration_s']:.1f} s);"
+            f" ratio {cpu['ratio']:.2f}x (target <= 1.3x)",
             f"  3 1 kHz x 3 inputs, sensor-data QoS: {k1['margins']}/{k1['inputs_sent']} "
             f"margins, {k1['dropped']} dropped ({k1['dropped_inputs']} inputs at the node, "
             f"{k1['dropped_margins']} margins), node CPU "

@@ -1,6 +1,6 @@
 """Long-run (soak) measurement: hours of 100 Hz drive through the live node and the replay.
 
-The drive is the bundled scenarios (``liftoff_warning.make_bags.BUNDLED``: ramps driven too
+The drive is the bundled scenarios (``liftoff_warning.tools.make_bags.BUNDLED``: ramps driven too
 fast and correctly, motorway curves, a roundabout, lane changes, straights), synthesised
 again with speed *and* IMU at ``--hz`` (default 100 Hz) and driven back to back until
 ``--minutes`` are filled.  Tick ``k`` carries one speed and one IMU sample, both stamped
@@ -138,8 +138,8 @@ class Drive:
 def make_drive(minutes: float, hz: float = 100.0) -> Drive:
     """The bundled scenarios at ``hz`` (speed and IMU), back to back, ``minutes`` long."""
     from liftoff_model import load_trailer
-    from liftoff_model.drive import SensorSpec, simulate
-    from liftoff_warning.make_bags import BUNDLED
+    from liftoff_sim import SensorSpec, simulate
+    from liftoff_warning.tools.make_bags import BUNDLED
 
     n = max(1, round(minutes * 60.0 * hz))
     sensors = SensorSpec(speed_rate_hz=hz, imu_rate_hz=hz)

@@ -249,14 +249,24 @@ def replay_live(
         hb = HeartbeatTimer(params.get("heartbeat_period_s", 1.0))
         sent = 0
         pending_ns: int | None = None  # stamp of the last input sent, until answered
+        pending_count = 0  # margins received before it was sent
 
         def answered() -> None:
-            """Wait for the margin (and warning, on a level change) of the last input."""
+            """Wait for the margin (and warning, on a level change) of the last input.
+
+            One margin per input, so the count decides; the stamp too where it is usable
+            (zero, backward or out-of-range stamps are answered at the node's own time).
+            """
             nonlocal pending_ns, unanswered
             if pending_ns is not None:
                 due = pending_ns - 1000  # the node's float stamps round to ~0.2 us at 1.7e9 s
+                by_stamp = pending_ns > 0 and due > state.answered_ns
                 done = wait_for(
-                    lambda: state.answered_ns >= due and state.warning_ns >= state.transition_ns,
+                    lambda: (
+                        state.margins > pending_count
+                        and (not by_stamp or state.answered_ns >= due)
+                        and state.warning_ns >= state.transition_ns
+                    ),
                     answer_timeout_s,
                 )
                 unanswered += not done
@@ -307,9 +317,11 @@ def replay_live(
                         advance(lg)
                     else:
                         answered()
+                    with cond:
+                        pending_count = state.margins
                     pubs[rm.topic].publish(rm.data)
                     stamp = _cdr_stamp_ns(rm.data)
-                    pending_ns = stamp if stamp else lg
+                    pending_ns = stamp if 0 < stamp < 2**31 * NS else 0
                     counts[rm.topic] += 1
                     sent += 1
                     if writer is not None:

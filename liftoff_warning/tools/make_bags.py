@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from liftoff_model import load_trailer
-from liftoff_model.drive import SCENARIOS, DriveResult, simulate
+from liftoff_sim import SCENARIOS, DriveResult, simulate
 
 from .bagio import BagWriter
 
@@ -82,7 +82,7 @@ def write_drive(drive: DriveResult, path: Path, spec: BagSpec) -> int:
         "seed": str(drive.seed),
         "liftoff_time_s": "none" if drive.liftoff_time_s is None else repr(drive.liftoff_time_s),
         "peak_lateral_accel_ratio": repr(drive.peak_lateral_accel_ratio),
-        "generator": "liftoff-make-bags (liftoff_model.drive)",
+        "generator": "liftoff-make-bags (liftoff_sim.drive)",
     }
     records: list[tuple[int, int, str, dict]] = []
     sp = drive.speed
@@ -161,7 +161,7 @@ def write_readme(out: Path, rows: list[str], descriptions: dict[str, str]) -> No
     lines = [
         "# Bundled drives",
         "",
-        "Synthesised by `liftoff-make-bags bags/` (`make bags`) from `liftoff_model/drive.py`:",
+        "Synthesised by `liftoff-make-bags bags/` (`make bags`) from `liftoff_sim/`:",
         "the path and speed profile of each scenario are prescribed, the cargo-box roll about",
         "the A-P axis is integrated from the thesis's motion equation (3.13) with a roll damping",
         "ratio of 0.2, and the inner-wheel load comes from (3.11); liftoff truth is the first",

@@ -34,7 +34,7 @@ from sensor_msgs.msg import Imu
 from liftoff_warning.conversions import s_to_stamp, speed_to_twist, yaw_rate_roll_to_imu
 from liftoff_warning.node import MARGIN_QOS
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 FASTDDS_PROFILE = REPO / "tests" / "fastdds_profile.xml"
 CONSOLE_SCRIPT = "liftoff_warning_node"
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -23,7 +23,6 @@ from mcap.writer import Writer
 
 from liftoff_model import build_table, load_trailer
 from liftoff_model.table import LiftoffTable
-from liftoff_warning import conversions as conv
 from liftoff_warning import replay
 from liftoff_warning.bagio import BagWriter, DefinitionLibrary, iter_decoded, iter_raw, list_topics
 from liftoff_warning.monitor import Level, LiftoffMonitor, MonitorParams
@@ -34,8 +33,9 @@ from liftoff_warning.replay import (
     replay_offline,
     resolve_topic_map,
 )
+from liftoff_warning.samples import quaternion_to_roll
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 NS = 1_000_000_000
 T0_NS = 1000 * NS
 DT_NS = 10_000_000  # IMU 100 Hz, speed 50 Hz
@@ -61,6 +61,11 @@ def steady(v: float, radius: float) -> Profile:
 
 def _stamp(t_ns: int) -> dict[str, int]:
     return {"sec": t_ns // NS, "nanosec": t_ns % NS}
+
+
+def roll_to_quaternion(roll_rad: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of a pure roll about x (REP 103)."""
+    return (math.sin(roll_rad / 2.0), 0.0, 0.0, math.cos(roll_rad / 2.0))
 
 
 def write_drive(
@@ -106,7 +111,7 @@ def write_drive(
                     written.append(("speed", tn, vs, math.nan, math.nan))
                 if extra_twist:
                     w.write("/cmd_vel_stamped", {"header": head}, tn)
-            x, y, z, qw = conv.roll_to_quaternion(roll)
+            x, y, z, qw = roll_to_quaternion(roll)
             imu = {
                 "header": head,
                 "orientation": {"x": x, "y": y, "z": z, "w": qw},
@@ -146,7 +151,7 @@ def direct_monitor(table: LiftoffTable, written, params: MonitorParams | None = 
     m.check(0.0)
     out = []
     for kind, tn, a, _b, roll_in in written:
-        roll = conv.quaternion_to_roll(*conv.roll_to_quaternion(roll_in))  # via the message
+        roll = quaternion_to_roll(*roll_to_quaternion(roll_in))  # via the message
         sec, nsec = divmod(tn, NS)
         t = sec + nsec * 1e-9
         if kind == "speed":

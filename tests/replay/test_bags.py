@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from liftoff_warning.make_bags import BUNDLED, IMU_TOPIC, SPEED_TOPIC, TRUTH_TOPIC, main
+from liftoff_warning.tools.make_bags import BUNDLED, IMU_TOPIC, SPEED_TOPIC, TRUTH_TOPIC, main
 
-BAGS = Path(__file__).resolve().parent.parent / "bags"
+BAGS = Path(__file__).resolve().parents[2] / "bags"
 
 
 def test_every_bundled_bag_is_present():

@@ -104,7 +104,7 @@ def test_stamped_inputs_use_the_header_stamp() -> None:
     stamp_ns, cols = conv.message_sample(tw)
     assert (samples.stamp_ns_to_s(stamp_ns), cols[0]) == (12.25, 7.5)
     imu = conv.yaw_rate_roll_to_imu(12.5, -0.2, 0.05)
-    mon, _ = _fed(imu, samples.IMU)
+    mon, ev = _fed(imu, samples.IMU)
     st = mon.input_status()
     assert st["yaw_rate"]["last_stamp_s"] == 12.5 and st["roll"]["last_stamp_s"] == 12.5
     assert ev.yaw_rate_rps == -0.2 and ev.roll_rad == pytest.approx(0.05, abs=1e-15)

@@ -1,4 +1,4 @@
-"""The drive synthesiser (liftoff_model.drive): roll dynamics, wheel-load truth, scenarios, sensors.
+"""The drive synthesiser (liftoff_sim) and roll dynamics (liftoff_model.dynamics): truth, sensors.
 
 References for the expected values: the steady model of [Li2001] as implemented and verified
 in liftoff_model (eqs. (3.19), (3.20): ``residuals``, ``solve_steady``, ``solve_liftoff``,
@@ -17,7 +17,9 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from liftoff_model import load_trailer, solve_steady
-from liftoff_model.drive import (
+from liftoff_model.dynamics import roll_dynamics
+from liftoff_model.equations import inner_wheel_load_n, residuals
+from liftoff_sim import (
     SCENARIOS,
     DriveResult,
     Road,
@@ -29,13 +31,11 @@ from liftoff_model.drive import (
     clothoid,
     kinematics,
     lane_change,
-    roll_dynamics,
-    roll_from_quaternion,
     simulate,
     spiral,
     straight,
 )
-from liftoff_model.equations import inner_wheel_load_n, residuals
+from liftoff_sim.sensors import roll_from_quaternion
 
 IDEAL = SensorSpec.ideal()
 

@@ -32,7 +32,7 @@ from ament_index_python.resources import has_resource  # noqa: E402
 from liftoff_msgs.msg import DriveTruth, LiftoffMargin, LiftoffWarning  # noqa: E402
 from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SRC_MSG_DIR = REPO / "msg_schemas" / "msg"
 MSG_TYPES = {
     "LiftoffMargin": LiftoffMargin,

@@ -52,7 +52,7 @@ from liftoff_model.table import LiftoffTable
 from liftoff_warning.bagio import list_topics
 from liftoff_warning.replay import MARGIN_TOPIC, ReplayError, ReplayResult, replay_offline
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BAGS = REPO / "bags"
 SMALL = "double-lane-change-loaded-left.mcap"  # 2 chunks, 26 s, 3902 inputs
 LIFTOFF = "ramp-too-fast-loaded-left.mcap"  # 4 chunks, 45 s, truth liftoff
