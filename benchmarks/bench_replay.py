@@ -8,7 +8,7 @@ straights so that the monitor runs all its branches), then times in the same pro
 * the monitor alone on pre-decoded inputs (the floor: the core's own cost);
 * ``replay_offline`` without and with ``-o`` output.
 
-and prints msg/s and ratios to the baseline (target: replay >= 0.5x).  ``--memory`` writes
+and prints msg/s and ratios to the baseline (target: replay >= 1.0x).  ``--memory`` writes
 an hour-long drive and measures the peak RSS of ``replay_offline`` in a child process
 (``resource.getrusage``; target < 300 MB).
 
@@ -40,8 +40,8 @@ import numpy as np
 from benchmarks.bench_bagio import imu_cdr, raw_mcap, twist_cdr
 from liftoff_model import build_table, load_trailer
 from liftoff_model.table import LiftoffTable
+from liftoff_warning import samples
 from liftoff_warning.bagio import BagWriter, iter_inputs, read_inputs
-from liftoff_warning.conversions import quaternion_to_roll
 from liftoff_warning.monitor import LiftoffMonitor
 from liftoff_warning.replay import replay_offline
 
@@ -89,19 +89,15 @@ def monitor_only(path: Path) -> int:
     data = read_inputs(path, {"speed": SPEED, "imu": IMU})
     sp, im = data["speed"], data["imu"]
     role, row = data.merged_order()
-    sv = sp.values[:, 0].tolist()
-    ss = (sp.stamp_ns * 1e-9).tolist()
-    iv = im.values.tolist()
-    ist = (im.stamp_ns * 1e-9).tolist()
+    cols = [sp.values.tolist(), im.values.tolist()]
+    stamps = [sp.stamp_ns.tolist(), im.stamp_ns.tolist()]
+    codes = (samples.SPEED, samples.IMU)
     table = _table()
     m = LiftoffMonitor(table)
+    feed = samples.feed
     t0 = time.perf_counter()
     for r, j in zip(role.tolist(), row.tolist(), strict=True):
-        if r == 0:
-            m.on_speed(ss[j], sv[j])
-        else:
-            v = iv[j]
-            m.on_imu(ist[j], v[7], quaternion_to_roll(v[0], v[1], v[2], v[3]))
+        feed(m, codes[r], stamps[r][j], cols[r][j])
     _MONITOR_ONLY_S[0] = time.perf_counter() - t0
     return len(role)
 
@@ -190,10 +186,10 @@ def main(argv: list[str] | None = None) -> int:
         t, n = best(lambda: replay_offline(path, table, output=out).inputs_total)
         row("replay_offline + series + -o OUT", t, n)
         print(
-            f"RATIO replay/raw mcap: {ratio:.3f}x (target >= 0.5x); "
+            f"RATIO replay/raw mcap: {ratio:.3f}x (target >= 1.0x); "
             f"replay/monitor-alone: {_MONITOR_ONLY_S[0] / t_full:.2f}x"
         )
-        ok &= ratio >= 0.5
+        ok &= ratio >= 1.0
 
         if args.memory:
             hour = Path(tmp) / "hour_0.mcap"

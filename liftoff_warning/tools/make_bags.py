@@ -20,13 +20,12 @@ from pathlib import Path
 
 from liftoff_model import load_trailer
 from liftoff_sim import SCENARIOS, DriveResult, simulate
-
-from .bagio import BagWriter
+from liftoff_warning.bagio import BagWriter
 
 SPEED_TOPIC = "/vehicle/speed"
 IMU_TOPIC = "/trailer/imu"
 TRUTH_TOPIC = "/truth"
-MSG_DIRS = {"liftoff_msgs": str(Path(__file__).resolve().parent.parent / "msg_schemas" / "msg")}
+MSG_DIRS = {"liftoff_msgs": str(Path(__file__).resolve().parents[2] / "msg_schemas" / "msg")}
 
 
 @dataclass(frozen=True)

@@ -139,9 +139,17 @@ def test_node_and_offline_replay_agree_on_mutated_inputs(tmp_path, monkeypatch) 
     assert set(want) == set(got)
     diff = [(t, want[t], got[t]) for t in want if want[t] != got[t]]
     assert not diff, f"{len(diff)} stamps with other levels live: {diff[:5]}"
-    # every kind of refusal was exercised offline (the node counts the same in /diagnostics)
+    # every kind of refusal was exercised (the node counts the same in /diagnostics)
     rej = offline.rejected or {}
-    assert {"zero stamp", "stamp went back", "duplicated stamp"} <= set(rej["speed"])
+    kinds = {k for r in rej.values() for k in r}
+    assert kinds >= {
+        "zero stamp",
+        "stamp went back",
+        "duplicated stamp",
+        "not provided",
+        "value is not finite",
+        "implausible value",
+    }, rej
     assert {"not provided", "value is not finite"} <= set(rej["roll"])
     assert {"not provided", "implausible value", "value is not finite"} <= set(rej["yaw_rate"])
-    assert {"implausible value", "value is not finite"} <= set(rej["speed"])
+    assert {"implausible value", "value is not finite", "zero stamp"} <= set(rej["speed"])

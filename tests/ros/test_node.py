@@ -26,6 +26,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from liftoff_model import build_table, load_trailer, solve_liftoff
 from liftoff_warning.monitor import Level
 from liftoff_warning.node import SHUTDOWN_REASON
+from liftoff_warning.reasons import Reason
 
 pytestmark = pytest.mark.ros
 
@@ -373,16 +374,21 @@ def test_shared_imu_zero_stamps_and_clean_shutdown_on_signals() -> None:
         assert [s.node_name for s in subs].count("liftoff_warning_node") == 1
         assert ha.node.count_subscribers("/lw_sig_a/yaw_rate") == 0
         assert ha.node.count_subscribers("/lw_sig_a/roll") == 0
-        # Unstamped inputs (zero stamps): the node stamps them with its own clock.
+        # Unstamped inputs (zero stamps): refused with their own code, as offline (issue 8),
+        # never a stale OK: the node answers each with an invalid margin, UNAVAILABLE.
         v, w, roll = steady_turn(0.5, 1)
         for h in (ha, hb):
 
-            def valid(h: Harness = h) -> bool:
+            def refused(h: Harness = h) -> bool:
                 h.publish_unstamped(v, w, roll)
-                return bool(h.margins) and h.margins[-1].valid
+                return len(h.margins) >= 3 and any(
+                    x.level == Level.UNAVAILABLE and "zero stamp" in x.reason for x in h.warnings
+                )
 
-            assert h.spin_until(valid, 10.0)
-            assert h.margins[-1].header.stamp.sec > 1_000_000  # the node's (system) clock
+            assert h.spin_until(refused, 10.0), [(x.level, x.reason) for x in h.warnings]
+            assert not any(m.valid for m in h.margins)
+            zero = [x for x in h.warnings if "zero stamp" in x.reason][-1]
+            assert zero.reason_code & int(Reason.INPUT_FAULT)
         a.send(signal.SIGTERM)
         b.send(signal.SIGINT)
 

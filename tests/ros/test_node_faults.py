@@ -266,8 +266,9 @@ MALFORMED = [
 def test_malformed_cdr_on_inputs_is_dropped_and_the_node_keeps_working(
     rig: tuple[NodeProcess, Harness],
 ) -> None:
-    """Raw bytes that are no TwistStamped / Imu: the middleware drops them (an error line on
-    stderr, no margin, not in /diagnostics), the node stays up and keeps warning."""
+    """Raw bytes that are no TwistStamped / Imu: the node's decoding (the replay's, too)
+    refuses them (a warning line on stderr, no margin), the node stays up and keeps
+    warning."""
     node, h = rig
     v, w, roll = steady_turn(0.835)
     h.drive(4.0, v, w, roll, dt=DT)
@@ -285,7 +286,7 @@ def test_malformed_cdr_on_inputs_is_dropped_and_the_node_keeps_working(
     tail = h.margins[start:]
     assert len(tail) == h.sent - sent0
     assert all(m.valid and m.level == Level.WARNING for m in tail)
-    assert "deserializ" in node.stderr  # the middleware says why it dropped them
+    assert "dropped a message" in node.stderr  # the node says why it dropped them
 
 
 # -- SIGTERM and SIGKILL mid-stream --------------------------------------------------------------
