@@ -15,6 +15,7 @@ import numpy as np
 
 from . import MODEL_VERSION, __version__
 from .config import DEFAULT_PRESET, PRESETS, ConfigError, load_trailer, trailer_to_dict
+from .errors import report
 from .solve import solve_liftoff
 from .table import (
     DEFAULT_INTERVALS,
@@ -104,8 +105,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _fail(msg: str) -> int:
-    print(f"liftoff-table: error: {msg}", file=sys.stderr)
-    return 2
+    return report("liftoff-table", msg)
 
 
 def _radii(args: argparse.Namespace, trailer: Trailer) -> np.ndarray | None:

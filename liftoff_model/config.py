@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import LiftoffError
 from .solve import Status, solve_steady
 from .trailer import STANDARD_GRAVITY_MPS2, HungCargo, Trailer
 
@@ -37,7 +38,7 @@ PRESETS = ("thesis-loaded", "thesis-unloaded", "thesis-partial", "thesis-hung-ca
 DEFAULT_PRESET = "thesis-loaded"
 
 
-class ConfigError(ValueError):
+class ConfigError(LiftoffError, ValueError):
     """A trailer configuration value is missing, malformed or out of range."""
 
 

@@ -15,7 +15,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -63,6 +63,22 @@ class DirectionTable:
     """Hung-cargo azimuth at liftoff, shape (n_cargo, n_nodes) (rad)."""
     steady_roll_rad: np.ndarray
     """Steady outward roll, shape (n_nodes, n_fractions) (rad), eq. (3.20)."""
+
+
+class Limits(NamedTuple):
+    """The monitor's fast-path lookup: :class:`LiftoffLookup` without the curvature."""
+
+    speed_mps: float
+    lateral_accel_mps2: float
+    roll_rad: float
+    direction: int
+    in_table: bool
+    valid: bool
+
+
+_NO_LIMITS = Limits(math.nan, math.nan, math.nan, 0, False, False)
+#: Limits from a plain tuple without the NamedTuple constructor's argument handling (hot path)
+_limits = functools.partial(tuple.__new__, Limits)
 
 
 @dataclass(frozen=True)
@@ -115,11 +131,8 @@ class LiftoffTable:
     def _fast(self) -> _FastTable:
         return _FastTable.of(self)
 
-    def limits(self, curvature_per_m: float) -> tuple[float, float, float, int, bool, bool]:
-        """:meth:`lookup` as a plain tuple (fast path for the monitor).
-
-        Returns ``(speed_mps, lateral_accel_mps2, roll_rad, direction, in_table, valid)``.
-        """
+    def limits(self, curvature_per_m: float) -> Limits:
+        """:meth:`lookup` as a :class:`Limits` named tuple (fast path for the monitor)."""
         return self._fast.limits(float(curvature_per_m))
 
     def lookup(self, curvature_per_m: float) -> LiftoffLookup:
@@ -323,7 +336,7 @@ class _FastTable:
         self.kmax = 0.0
         self.n = 0
         self.nf = 0
-        self.straight = (math.nan, math.nan, math.nan, 0, False, False)
+        self.straight = _NO_LIMITS
 
     @classmethod
     def of(cls, t: LiftoffTable) -> _FastTable:
@@ -340,7 +353,7 @@ class _FastTable:
             f.nolift[d] = [nol[i] and nol[i + 1] for i in range(f.n)]
             f.steady[d] = [[float(x) for x in row] for row in tab.steady_roll_rad]
         side = 1 if f.accel_[1][0] <= f.accel_[-1][0] else -1
-        f.straight = (
+        f.straight = Limits(
             math.inf,
             f.accel_[side][0],
             side * f.roll[side][0],
@@ -358,11 +371,11 @@ class _FastTable:
         i = int(x)
         return i, x - i, True
 
-    def limits(self, k: float) -> tuple[float, float, float, int, bool, bool]:
+    def limits(self, k: float) -> Limits:
         if k == 0.0:
             return self.straight
         if not math.isfinite(k):
-            return (math.nan, math.nan, math.nan, 0, False, False)
+            return _NO_LIMITS
         side = 1 if k > 0 else -1
         ka = k if k > 0 else -k
         i, w, inside = self._locate(ka)
@@ -371,9 +384,9 @@ class _FastTable:
         a = aa[i] + w * (aa[i + 1] - aa[i])
         psi = rr[i] + w * (rr[i + 1] - rr[i])
         if self.ok[side][i]:
-            return (math.sqrt(a / ka), a, side * psi, side, inside, True)
+            return _limits((math.sqrt(a / ka), a, side * psi, side, inside, True))
         speed = math.inf if self.nolift[side][i] else math.nan
-        return (speed, a, side * psi, side, inside, False)
+        return _limits((speed, a, side * psi, side, inside, False))
 
     def accel(self, ka: float, side: int) -> float:
         i, w, _ = self._locate(ka)

@@ -204,6 +204,20 @@ class Evaluation(NamedTuple):
     reason_code: int = 0
 
 
+class InputStatus(NamedTuple):
+    """What the monitor knows about one input (for diagnostics and the replay)."""
+
+    last_stamp_s: float
+    """Stamp of the newest sample, accepted or refused for its value (-inf before any)."""
+    fault: str
+    """Why the latest sample was refused ("" while the input is healthy)."""
+    fault_code: InputFault
+    received: int
+    rejected: int
+    age_s: float
+    """Monitor time minus ``last_stamp_s`` (s)."""
+
+
 @dataclass
 class _Input:
     name: str
@@ -320,17 +334,17 @@ class LiftoffMonitor:
         """The latest evaluation."""
         return self._last
 
-    def input_status(self) -> dict[str, dict[str, Any]]:
-        """Per-input diagnostics: last stamp, fault, received and rejected counts."""
+    def input_status(self) -> dict[str, InputStatus]:
+        """Per-input status: last stamp, fault (text and code), received and rejected counts."""
         return {
-            n: {
-                "last_stamp_s": i.last_stamp,
-                "fault": i.fault,
-                "fault_code": i.fault_code,
-                "received": i.received,
-                "rejected": i.rejected,
-                "age_s": self._now - i.last_stamp,
-            }
+            n: InputStatus(
+                i.last_stamp,
+                i.fault,
+                i.fault_code,
+                i.received,
+                i.rejected,
+                self._now - i.last_stamp,
+            )
             for n, i in self._in.items()
         }
 

@@ -55,6 +55,7 @@ from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import Imu
 
 from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError
+from liftoff_model.errors import LiftoffError, report
 from liftoff_warning import conversions as conv
 from liftoff_warning import outputs, samples
 from liftoff_warning.monitor import (
@@ -108,7 +109,7 @@ SHUTDOWN_REASON = "liftoff_warning_node shutting down"
 FLUSH_TIMEOUT = Duration(seconds=0.5)
 
 
-class StartupError(Exception):
+class StartupError(LiftoffError):
     """A start-up problem reported as one line and exit code 2."""
 
 
@@ -528,12 +529,11 @@ def main(args: Sequence[str] | None = None) -> int:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except Exception as exc:  # rcl's argument parser: RCLError / ValueError
         text = str(exc).splitlines()[0].split(", at /")[0]
-        print(f"{NODE_NAME}: error: bad --ros-args: {text}", file=sys.stderr)
-        return 2
+        return report(NODE_NAME, f"bad --ros-args: {text}")
     try:
         node = LiftoffWarningNode()
     except StartupError as exc:
-        print(f"{NODE_NAME}: error: {exc}", file=sys.stderr)
+        report(NODE_NAME, exc)
         rclpy.try_shutdown()
         return 2
     executor = make_executor(node.executor_kind)

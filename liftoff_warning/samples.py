@@ -20,6 +20,7 @@ import math
 import struct
 from collections.abc import Sequence
 
+from liftoff_model.errors import LiftoffError
 from liftoff_warning.bagio._fast import FAST_LAYOUTS
 from liftoff_warning.monitor import Evaluation, LiftoffMonitor
 from liftoff_warning.reasons import InputFault
@@ -60,7 +61,7 @@ _HEAD = struct.Struct("<iII")
 _HEAD_BE = struct.Struct(">iII")
 
 
-class SampleDecodeError(ValueError):
+class SampleDecodeError(LiftoffError, ValueError):
     """A CDR message that does not hold the expected fields (too short, bad header)."""
 
 

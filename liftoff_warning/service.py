@@ -92,7 +92,7 @@ class CheckClock:
 
     def check_time(self, monitor: LiftoffMonitor, now_s: float) -> float:
         """Check time for the heartbeat at node-clock time ``now_s``."""
-        newest = max(s["last_stamp_s"] for s in monitor.input_status().values())
+        newest = max(s.last_stamp_s for s in monitor.input_status().values())
         if newest != self._newest:
             self._newest, self._seen_at = newest, now_s
         if not math.isfinite(newest):
@@ -172,7 +172,7 @@ class InputHealthTracker:
         """Health of every input at clock time ``now_s`` (advances the bookkeeping)."""
         out = []
         for name, s in monitor.input_status().items():
-            received, last = s["received"], s["last_stamp_s"]
+            received, last = s.received, s.last_stamp_s
             prev = self._snapshot.get(name)
             if prev is not None and last > prev[1]:
                 self._rates[name] = (received - prev[0]) / (last - prev[1])
@@ -180,19 +180,19 @@ class InputHealthTracker:
                 self._rates[name] = 0.0
             arriving = prev is not None and received > prev[0] and math.isfinite(last)
             self._snapshot[name] = (received, last)
-            recent = s["rejected"] - self._rejected.get(name, 0)
-            self._rejected[name] = s["rejected"]
+            recent = s.rejected - self._rejected.get(name, 0)
+            self._rejected[name] = s.rejected
             out.append(
                 InputHealth(
                     name=name,
                     topic=self.topics.get(name, name),
                     received=received,
-                    rejected=s["rejected"],
+                    rejected=s.rejected,
                     rejected_recent=recent,
                     rate_hz=self._rates.get(name, math.nan),
                     age_s=now_s - last if math.isfinite(last) else math.inf,
-                    fault=s["fault"],
-                    fault_code=s["fault_code"],
+                    fault=s.fault,
+                    fault_code=s.fault_code,
                     stale_timeout_s=monitor.params.stale_timeout_s,
                     clock_offset_s=last - now_s if arriving else math.nan,
                 )

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from liftoff_model.errors import LiftoffError
+
 __all__ = ["BagError", "BagWarning"]
 
 
-class BagError(Exception):
+class BagError(LiftoffError):
     """A bag could not be read completely: truncated, corrupt, unsupported or missing topic.
 
     The message is one line and says what went wrong and where (byte offset, record kind,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from liftoff_model.errors import LiftoffError
 from liftoff_warning.bagio import TopicInfo
 from liftoff_warning.monitor import Level
 
@@ -23,7 +24,7 @@ ALARMS = (Level.ADVISORY, Level.WARNING, Level.CRITICAL)
 ROLE_KEYS = ("speed", "yaw_rate", "roll", "imu", "truth")
 
 
-class ReplayError(Exception):
+class ReplayError(LiftoffError):
     """A user error (topic map, output, missing node): one line, exit code 2."""
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from liftoff_model import DEFAULT_PRESET, ConfigError
+from liftoff_model.errors import report
 from liftoff_warning.monitor import MonitorParams
 from liftoff_warning.service import load_liftoff_table
 
@@ -164,8 +165,8 @@ def _monitor_params(items: Sequence[str]) -> MonitorParams:
 
 
 def fail(msg: str) -> int:
-    print(f"{PROG}: error: {' '.join(msg.split())}", file=sys.stderr)
-    return 2
+    """One line on stderr, exit code 2 (:func:`liftoff_model.errors.report`)."""
+    return report(PROG, msg)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

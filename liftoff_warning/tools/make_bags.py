@@ -12,13 +12,13 @@ byte with the pinned library versions.  Topics:
 from __future__ import annotations
 
 import argparse
-import sys
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from liftoff_model import load_trailer
+from liftoff_model.errors import report
 from liftoff_sim import SCENARIOS, DriveResult, simulate
 from liftoff_warning.bagio import BagWriter
 
@@ -207,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     specs = [s for s in BUNDLED if not args.only or s.name in args.only]
     if args.only and len(specs) != len(set(args.only)):
         known = ", ".join(s.name for s in BUNDLED)
-        print(f"liftoff-make-bags: error: unknown bag in --only (known: {known})", file=sys.stderr)
+        report("liftoff-make-bags", f"unknown bag in --only (known: {known})")
         return 2
     rows = []
     for spec in specs:

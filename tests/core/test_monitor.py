@@ -290,8 +290,8 @@ def test_arbitrary_input_sequences_never_lie(seq):
             ev = mon.check(t)
         status = mon.input_status()
         for name in bad:
-            bad[name] = bool(status[name]["fault"]) or status[name]["received"] == 0
-            last_good[name] = status[name]["last_stamp_s"]
+            bad[name] = bool(status[name].fault) or status[name].received == 0
+            last_good[name] = status[name].last_stamp_s
         now = ev.stamp_s
         stale = any(now - last_good[n] > mon.params.stale_timeout_s for n in bad)
         if ev.valid:

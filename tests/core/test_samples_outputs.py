@@ -122,7 +122,7 @@ def test_feed_rules(cols: list, role: int, faults: dict) -> None:
     ev = samples.feed(mon, role, 10 * NS, cols)
     st = mon.input_status()
     for name in ("yaw_rate", "roll"):
-        assert st[name]["fault_code"] == faults.get(name, InputFault.NONE), name
+        assert st[name].fault_code == faults.get(name, InputFault.NONE), name
     assert ev.level == Level.UNAVAILABLE  # the speed never arrived
     assert ev.reason_code & Reason.WAITING_FOR_INPUT
 
@@ -138,8 +138,8 @@ def test_zero_stamp_refused_for_every_role() -> None:
         cols = [12.0] if role == samples.SPEED else _imu_cols()
         samples.feed(mon, role, 0, cols)
         for n in names:
-            assert mon.input_status()[n]["fault_code"] == InputFault.ZERO_STAMP
-            assert mon.input_status()[n]["received"] == 1
+            assert mon.input_status()[n].fault_code == InputFault.ZERO_STAMP
+            assert mon.input_status()[n].received == 1
 
 
 def _evaluation(i: int) -> Evaluation:

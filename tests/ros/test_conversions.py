@@ -106,7 +106,7 @@ def test_stamped_inputs_use_the_header_stamp() -> None:
     imu = conv.yaw_rate_roll_to_imu(12.5, -0.2, 0.05)
     mon, ev = _fed(imu, samples.IMU)
     st = mon.input_status()
-    assert st["yaw_rate"]["last_stamp_s"] == 12.5 and st["roll"]["last_stamp_s"] == 12.5
+    assert st["yaw_rate"].last_stamp_s == 12.5 and st["roll"].last_stamp_s == 12.5
     assert ev.yaw_rate_rps == -0.2 and ev.roll_rad == pytest.approx(0.05, abs=1e-15)
 
 
@@ -119,8 +119,8 @@ def test_zero_stamp_is_refused_with_its_own_code() -> None:
         mon, ev = _fed(msg, role)
         assert ev.level == Level.UNAVAILABLE
         for n in names:
-            assert mon.input_status()[n]["fault_code"] == InputFault.ZERO_STAMP
-            assert mon.input_status()[n]["last_stamp_s"] == -math.inf
+            assert mon.input_status()[n].fault_code == InputFault.ZERO_STAMP
+            assert mon.input_status()[n].last_stamp_s == -math.inf
         assert mon.stats.rejected_by_kind()[names[0]] == {"zero stamp": 1}
 
 
@@ -130,16 +130,16 @@ def test_absent_imu_fields_are_not_provided() -> None:
     imu.orientation_covariance[0] = -1.0
     mon, _ = _fed(imu, samples.IMU)
     st = mon.input_status()
-    assert st["roll"]["fault_code"] == InputFault.NOT_PROVIDED
-    assert st["yaw_rate"]["fault_code"] == InputFault.NONE
-    assert st["roll"]["last_stamp_s"] == 1.0  # a well-stamped message: its clock advances
+    assert st["roll"].fault_code == InputFault.NOT_PROVIDED
+    assert st["yaw_rate"].fault_code == InputFault.NONE
+    assert st["roll"].last_stamp_s == 1.0  # a well-stamped message: its clock advances
     imu.angular_velocity_covariance[0] = -1.0
     mon, _ = _fed(imu, samples.YAW_RATE)
-    assert mon.input_status()["yaw_rate"]["fault_code"] == InputFault.NOT_PROVIDED
+    assert mon.input_status()["yaw_rate"].fault_code == InputFault.NOT_PROVIDED
     unset = conv.yaw_rate_roll_to_imu(1.0, 0.1, 0.0)
     unset.orientation.w = 0.0  # all-zero quaternion (a driver that never fills it)
     mon, _ev = _fed(unset, samples.ROLL)
-    assert mon.input_status()["roll"]["fault_code"] == InputFault.VALUE_NOT_FINITE
+    assert mon.input_status()["roll"].fault_code == InputFault.VALUE_NOT_FINITE
 
 
 @pytest.mark.parametrize(
