@@ -41,6 +41,26 @@ trailer:=FILE.json).
 """
 
 
+def add_trailer_arguments(
+    p: argparse.ArgumentParser, default: str | None, metavar: str, what: str
+) -> None:
+    """``--trailer`` and ``--set NAME=VALUE`` (repeatable), as every tool takes them."""
+    p.add_argument(
+        "--trailer",
+        default=default,
+        metavar=metavar,
+        help=f"{what} (default {DEFAULT_PRESET})",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one trailer value, by name or thesis symbol (repeatable)",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="liftoff-table",
@@ -49,20 +69,7 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument(
-        "--trailer",
-        default=DEFAULT_PRESET,
-        metavar="PRESET_OR_FILE",
-        help=f"preset name or TOML config file (default {DEFAULT_PRESET})",
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="override one trailer value (repeatable)",
-    )
+    add_trailer_arguments(p, DEFAULT_PRESET, "PRESET_OR_FILE", "preset name or TOML config file")
     p.add_argument(
         "--radius",
         action="append",

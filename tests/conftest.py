@@ -42,6 +42,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 # -- layers: tests/{model,sim,core,replay} need no ROS; tests/ros needs rclpy --------------
 # The ROS harness (node_helpers.py) lives in tests/ros; make it importable from any layer.
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "ros"))
+sys.path.insert(0, os.path.dirname(__file__))  # tests/oracles.py
 try:
     import rclpy  # noqa: F401
 

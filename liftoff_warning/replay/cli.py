@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from liftoff_model import DEFAULT_PRESET, ConfigError
+from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.errors import report
 from liftoff_warning.monitor import MonitorParams
 from liftoff_warning.service import load_liftoff_table
@@ -78,20 +79,7 @@ def _parser() -> argparse.ArgumentParser:
         "-r yaw_rate:=/trailer/imu -r roll:=/trailer/imu",
     )
     p.add_argument("bag", help="rosbag2 .mcap file")
-    p.add_argument(
-        "--trailer",
-        default=None,
-        metavar="PRESET|FILE.toml|TABLE.json",
-        help=f"trailer (default {DEFAULT_PRESET}); offline only",
-    )
-    p.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="trailer field override (as liftoff-table)",
-    )
+    add_trailer_arguments(p, None, "PRESET|FILE.toml|TABLE.json", "trailer, offline only")
     p.add_argument(
         "--param",
         dest="params",

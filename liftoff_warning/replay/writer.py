@@ -73,28 +73,25 @@ class RawCopier:
     written: int = 0
     skipped: int = 0
 
-    def next_input(self) -> None:
-        """Write raw messages up to and including the next input message."""
-        while self.it is not None:
+    def _next(self) -> Any | None:
+        """The next raw message, or None at the end (or at a bag fault: reported elsewhere)."""
+        if self.it is not None:
             try:
-                rm = next(self.it)
+                return next(self.it)
             except (StopIteration, BagError):
                 self.it = None
-                return
-            if not self._write(rm):
-                continue
-            if rm.topic in self.inputs:
+        return None
+
+    def next_input(self) -> None:
+        """Write raw messages up to and including the next input message."""
+        while (rm := self._next()) is not None:
+            if self._write(rm) and rm.topic in self.inputs:
                 self.written += 1
                 return
 
     def drain(self) -> None:
         """Write the messages after the last input (e.g. truth)."""
-        while self.it is not None:
-            try:
-                rm = next(self.it)
-            except (StopIteration, BagError):
-                self.it = None
-                return
+        while (rm := self._next()) is not None:
             if self._write(rm):
                 self.written += rm.topic in self.inputs
 

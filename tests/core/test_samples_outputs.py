@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap_ros2.decoder import DecoderFactory
+from oracles import MARGIN_FIELDS
 
 from liftoff_model import build_table, load_trailer
 from liftoff_warning import outputs, samples
@@ -166,26 +167,6 @@ def _same(a: float, b: float) -> bool:
     return (math.isnan(a) and math.isnan(b)) or a == b
 
 
-MARGIN = {
-    "speed": "speed_mps",
-    "yaw_rate": "yaw_rate_rps",
-    "curvature": "curvature_per_m",
-    "path_radius": "path_radius_m",
-    "liftoff_speed": "liftoff_speed_mps",
-    "speed_margin": "speed_margin_mps",
-    "speed_ratio": "speed_ratio",
-    "lateral_accel": "lateral_accel_mps2",
-    "liftoff_lateral_accel": "liftoff_lateral_accel_mps2",
-    "lateral_accel_ratio": "lateral_accel_ratio",
-    "roll": "roll_rad",
-    "liftoff_roll": "liftoff_roll_rad",
-    "roll_ratio": "roll_ratio",
-    "expected_roll": "expected_roll_rad",
-    "roll_excess": "roll_excess_rad",
-    "time_to_liftoff": "time_to_liftoff_s",
-}
-
-
 @pytest.mark.parametrize("frame", ["", "base_link", "ß" * 33])
 def test_margin_and_warning_bytes_decode_field_for_field(frame: str) -> None:
     for i in range(30):
@@ -199,7 +180,7 @@ def test_margin_and_warning_bytes_decode_field_for_field(frame: str) -> None:
         )
         assert m.valid == ev.valid and m.level == int(ev.level)
         assert m.turn_direction == ev.turn_direction
-        for field, attr in MARGIN.items():
+        for field, attr in MARGIN_FIELDS.items():
             assert _same(getattr(m, field), getattr(ev, attr)), field
         wmsg = _decode("LiftoffWarning", outputs.warning_cdr(ev, frame))
         assert wmsg.level == int(ev.level) and wmsg.reason == ev.reason

@@ -11,6 +11,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from hypothesis import given
 from hypothesis import strategies as st
 from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
+from oracles import MARGIN_FIELDS
 from rclpy.serialization import deserialize_message, serialize_message
 
 from liftoff_model import build_table, load_trailer
@@ -194,26 +195,6 @@ def sample_evaluation(**changes: object) -> Evaluation:
         level_changed=True,
     )
     return base._replace(**changes)
-
-
-MARGIN_FIELDS = {
-    "speed": "speed_mps",
-    "yaw_rate": "yaw_rate_rps",
-    "curvature": "curvature_per_m",
-    "path_radius": "path_radius_m",
-    "liftoff_speed": "liftoff_speed_mps",
-    "speed_margin": "speed_margin_mps",
-    "speed_ratio": "speed_ratio",
-    "lateral_accel": "lateral_accel_mps2",
-    "liftoff_lateral_accel": "liftoff_lateral_accel_mps2",
-    "lateral_accel_ratio": "lateral_accel_ratio",
-    "roll": "roll_rad",
-    "liftoff_roll": "liftoff_roll_rad",
-    "roll_ratio": "roll_ratio",
-    "expected_roll": "expected_roll_rad",
-    "roll_excess": "roll_excess_rad",
-    "time_to_liftoff": "time_to_liftoff_s",
-}
 
 
 def test_margin_message_carries_every_field() -> None:
