@@ -1,0 +1,203 @@
+"""Run drives as Dask tasks: a local cluster or a real scheduler, bounded submission.
+
+* Default: a :class:`distributed.LocalCluster` on 127.0.0.1 only, ``processes=True``,
+  ``n_workers`` worker processes with one thread each, no dashboard.
+* ``scheduler="tcp://host:8786"``: a :class:`distributed.Client` to that scheduler (its
+  workers need this package installed and read access to the drives' paths or URLs).
+* At most ``window`` tasks are in flight (``as_completed`` refilled as results arrive), so
+  the scheduler's and the client's memory do not grow with the number of drives; each
+  result is written to its part file and dropped as soon as it arrives.
+* Trailer tables are built once on the client and scattered (one copy per worker).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any, TextIO
+
+from liftoff_warning.fleet.adapter import LoadedTrailer
+from liftoff_warning.fleet.store import PartStore
+from liftoff_warning.fleet.tasks import DriveSpec, RunOptions, error_result, run_drive
+
+
+@dataclass
+class RunStats:
+    """What a run did: drives submitted (computed), read back from parts, failed."""
+
+    total: int = 0
+    computed: int = 0
+    cached: int = 0
+    errors: int = 0
+    lost: int = 0  # tasks whose worker died or which could not be run (error rows)
+    rclpy_on_workers: bool = False
+    wall_s: float = 0.0
+    workers: int = 0
+    rss_samples: list[tuple[int, int]] = field(default_factory=list)
+
+
+class Progress:
+    """One-line progress bar on a TTY (stderr); silent otherwise."""
+
+    def __init__(self, total: int, stream: TextIO | None = None, enabled: bool | None = None):
+        self.stream = stream or sys.stderr
+        self.total = total
+        self.enabled = self.stream.isatty() if enabled is None else enabled
+        self.last = 0.0
+        self.t0 = time.monotonic()
+        self.shown = False
+
+    def __call__(self, done: int, errors: int) -> None:
+        if not self.enabled or self.total <= 0:
+            return
+        now = time.monotonic()
+        if now - self.last < 0.2 and done < self.total:
+            return
+        self.last = now
+        frac = done / self.total
+        rate = done / max(now - self.t0, 1e-9)
+        eta = (self.total - done) / rate if rate > 0 else 0.0
+        bar = "#" * int(frac * 30)
+        self.stream.write(
+            f"\rliftoff-fleet [{bar:<30}] {done}/{self.total} drives, {errors} errors, "
+            f"{rate:.1f}/s, ETA {eta:.0f} s "
+        )
+        self.stream.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
+    """(client, cluster or None): a loopback LocalCluster, or a client to ``scheduler``."""
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler, timeout="20s"), None
+    cluster = LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        scheduler_port=0,
+        worker_dashboard_address=None,
+        silence_logs=40,
+    )
+    return Client(cluster), cluster
+
+
+def _rss() -> int:
+    try:
+        import psutil
+
+        return int(psutil.Process(os.getpid()).memory_info().rss)
+    except Exception:  # psutil missing: no memory samples
+        return 0
+
+
+def run_drives(
+    client: Any,
+    specs: list[DriveSpec],
+    trailers: Mapping[str, LoadedTrailer],
+    opts: RunOptions,
+    store: PartStore,
+    *,
+    window: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    on_result: Callable[[dict[str, Any]], None] | None = None,
+    rss_every: int = 0,
+) -> RunStats:
+    """Replay every spec not already in ``store``; write each result as it arrives.
+
+    ``specs`` with ``error`` set (no trailer match, unreadable) are stored as error rows
+    without a task.  Returns the run's counts; the results are in the part files.
+    """
+    from distributed import as_completed
+
+    t0 = time.perf_counter()
+    stats = RunStats(total=len(specs))
+    nworkers = max(1, sum(client.nthreads().values()))
+    stats.workers = nworkers
+    window = window or max(8, 4 * nworkers)
+    todo: list[DriveSpec] = []
+    done = 0
+    for spec in specs:
+        if spec.error:
+            res = error_result(spec, spec.error, transient=True)  # not cached: cheap to redo
+            store.save(res)
+            stats.errors += 1
+            done += 1
+            if on_result:
+                on_result(res)
+        elif store.has(spec.key):
+            stats.cached += 1
+            done += 1
+        else:
+            todo.append(spec)
+    if progress:
+        progress(done, stats.errors)
+    needed = sorted({s.trailer for s in todo})
+    scattered = {
+        name: client.scatter(trailers[name], broadcast=len(todo) > nworkers, hash=False)
+        for name in needed
+    }
+    opts_f = client.scatter(opts, broadcast=len(todo) > nworkers, hash=False)
+    pending = iter(todo)
+    by_key: dict[str, DriveSpec] = {}
+
+    def submit_next() -> Any | None:
+        spec = next(pending, None)
+        if spec is None:
+            return None
+        fut = client.submit(
+            run_drive,
+            spec,
+            scattered[spec.trailer],
+            opts_f,
+            key=f"drive-{spec.key}",
+            pure=False,
+            retries=0,
+        )
+        by_key[fut.key] = spec
+        return fut
+
+    first = [f for f in (submit_next() for _ in range(window)) if f is not None]
+    ac = as_completed(first)
+    for fut in _iter(ac):
+        spec = by_key.pop(fut.key)
+        try:
+            res = fut.result()
+        except Exception as exc:  # KilledWorker, cancelled, lost connection: an error row
+            msg = f"task failed: {type(exc).__name__}: {exc}"
+            res = error_result(spec, msg, transient=True)
+            stats.lost += 1
+        fut.release()
+        store.save(res)
+        stats.computed += 1
+        stats.rclpy_on_workers |= bool(res.get("rclpy_loaded"))
+        if res["row"].get("error"):
+            stats.errors += 1
+        done += 1
+        if on_result:
+            on_result(res)
+        del res
+        nxt = submit_next()
+        if nxt is not None:
+            ac.add(nxt)
+        if progress:
+            progress(done, stats.errors)
+        if rss_every and done % rss_every == 0:
+            stats.rss_samples.append((done, _rss()))
+    stats.wall_s = time.perf_counter() - t0
+    return stats
+
+
+def _iter(ac: Iterable[Any]) -> Iterator[Any]:
+    yield from ac
