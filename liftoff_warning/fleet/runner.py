@@ -1,7 +1,8 @@
 """Run drives as Dask tasks: a local cluster or a real scheduler, bounded submission.
 
 * Default: a :class:`distributed.LocalCluster` on 127.0.0.1 only, ``processes=True``,
-  ``n_workers`` worker processes with one thread each, no dashboard.
+  ``n_workers`` worker processes with one thread each, no dashboard (the scheduler's and
+  workers' small HTTP servers for health checks also listen on 127.0.0.1, on free ports).
 * ``scheduler="tcp://host:8786"``: a :class:`distributed.Client` to that scheduler (its
   workers need this package installed and read access to the drives' paths or URLs).
 * At most ``window`` tasks are in flight (``as_completed`` refilled as results arrive), so
@@ -88,6 +89,8 @@ def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
         dashboard_address=None,
         scheduler_port=0,
         worker_dashboard_address=None,
+        # the scheduler's HTTP server (health/metrics; no dashboard) on a free loopback port
+        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
         silence_logs=40,
     )
     return Client(cluster), cluster
