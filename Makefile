@@ -30,6 +30,10 @@ $(STAMP): pyproject.toml requirements/runtime.txt requirements/dev.txt requireme
 	$(BIN)/python -m pip install -q -c requirements/lock.txt -r requirements/runtime.txt -r requirements/dev.txt -r requirements/build.txt
 	$(BIN)/python -m pip install -q --no-build-isolation ./msg_schemas
 	$(BIN)/python -m pip install -q --no-build-isolation --no-deps -e .
+	@# headless Chromium for tests/test_fleet_report.py (Debian package); only when missing and root
+	@command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null \
+		&& (apt-get update -qq && apt-get install -y -qq chromium >/dev/null) \
+		|| echo "note: chromium not installed (not root or no apt-get): the report screenshot tests will skip"; }
 	touch $(STAMP)
 
 demo: venv

@@ -11,7 +11,7 @@ import os
 import subprocess
 import sys
 
-BENCHMARKS = ["bench_model", "bench_bagio", "bench_replay", "bench_node"]
+BENCHMARKS = ["bench_model", "bench_bagio", "bench_replay", "bench_node", "bench_fleet"]
 
 
 def main() -> int:

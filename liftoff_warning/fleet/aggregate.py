@@ -105,7 +105,7 @@ def combine(parts: Iterable[dict[str, Any] | None], outdir: str | Path) -> Fleet
 
     def table(records: list[dict[str, Any]], schema: tuple[tuple[str, str], ...]) -> Any:
         sch = pa.schema([(n, getattr(pa, t)()) for n, t in schema])
-        cols = {n: [_none_nan(r.get(n)) for r in records] for n, _ in schema}
+        cols = {n: [r.get(n) for r in records] for n, _ in schema}
         return pa.Table.from_pydict(cols, schema=sch)
 
     pq.write_table(table(rows, ROW_SCHEMA), out / "drives.parquet")
@@ -159,8 +159,11 @@ def near_miss_rates(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, fl
     for r in rows:
         km = float(r.get("distance_km") or 0.0)
         n = float(r.get("near_miss_episodes") or 0)
-        t, d = r.get("trailer") or "?", r.get("direction") or "?"
-        for g in ("fleet", f"trailer {t}", f"trailer {t}, {d} drives"):
+        t, d = r.get("trailer") or "?", r.get("direction")
+        groups = ["fleet"]
+        if r.get("evaluations"):  # drives that could not be read count in the fleet only
+            groups += [f"trailer {t}", f"trailer {t}, {d} drives"]
+        for g in groups:
             a = acc.setdefault(g, [0.0, 0.0, 0.0])
             a[0] += n
             a[1] += km
@@ -190,7 +193,3 @@ def write_summary(summary: FleetSummary, stats: Mapping[str, Any], outdir: str |
         },
     }
     Path(outdir, "summary.json").write_text(json.dumps(doc, indent=2, default=str) + "\n")
-
-
-def _none_nan(v: Any) -> Any:
-    return v
