@@ -196,6 +196,8 @@ def test_trailer_map_no_match_is_an_error_row(client, drives: Path, tmp_path) ->
         (["{d}", "--param", "warning_speed_ratio=5"], "warning_speed_ratio"),
         (["{d}", "--trailer", "no-such-preset"], "no-such-preset"),
         (["{d}", "--topic-map", "sped=/x"], "--topic-map"),
+        (["{d}", "--trailer", "thesis-loaded", "--trailer-map", "{bad_csv}"], "not allowed"),
+        (["{d}", "--workers", "0"], "--workers"),
     ],
 )
 def test_user_errors_one_line_exit_2(argv, needle, tmp_path, drives: Path, capsys) -> None:
@@ -260,3 +262,49 @@ def test_near_miss_and_histograms() -> None:
     assert sum(h["left"]) == pytest.approx(5.0) and sum(h["right"]) == pytest.approx(5.0)
     assert metrics.distance_km(t, np.full(t.shape, 20.0)) == pytest.approx(20 * 9.9 / 1000)
     assert math.isclose(metrics.NEAR_MISS_RATIO**0.5, 0.894427, rel_tol=1e-6)
+
+
+def test_killed_run_resumes_with_the_missing_drives_only(first_run, client, drives, tmap):
+    plan, out, _ = first_run
+    run_fleet(plan, out, client=client, progress=None)  # the default-parameter parts again
+    gone = [s for s in plan.specs[::3]]
+    for s in gone:
+        (out / "parts" / f"{s.key}.json").unlink()
+    (out / "parts" / f".{plan.specs[1].key}.123.tmp").write_text("{half a file")  # killed
+    res = run_fleet(prepare([str(drives)], trailer_map=tmap), out, client=client, progress=None)
+    assert res["stats"].computed == len(gone)
+    assert res["stats"].cached == len(plan.specs) - len(gone)
+
+
+def test_fsspec_url_input(tmp_path) -> None:
+    """A URL input (fsspec ``memory://`` here) is listed by fsspec and fetched by the task."""
+    import fsspec
+
+    from liftoff_warning.fleet import adapter, inputs, tasks
+
+    src = Path(__file__).resolve().parents[1] / "bags" / "roundabout-loaded-left.mcap"
+    fs = fsspec.filesystem("memory")
+    fs.pipe("/fleet-test/roundabout-loaded-left.mcap", src.read_bytes())
+    try:
+        found = inputs.expand_inputs(["memory://fleet-test/*.mcap"])
+        assert [f.name for f in found] == ["roundabout-loaded-left.mcap"]
+        assert found[0].path.startswith("memory://") and found[0].size == src.stat().st_size
+        f = found[0]
+        spec = tasks.DriveSpec(f.path, f.name, f.size, f.mtime, "thesis-loaded", "k")
+        trailer = adapter.load_trailer_table("thesis-loaded")
+        opts = tasks.RunOptions(MonitorParams(), None, 1.0)
+        got = tasks.run_drive(spec, trailer, opts)
+        ref = tasks.run_drive(
+            tasks.DriveSpec(str(src), f.name, f.size, f.mtime, "thesis-loaded", "k"),
+            trailer,
+            opts,
+        )
+        assert got["row"]["error"] == ""
+        skip = ("path", "compute_s")
+        assert {k: v for k, v in got["row"].items() if k not in skip} == {
+            k: v for k, v in ref["row"].items() if k not in skip
+        }
+        with pytest.raises(adapter.FleetUserError, match="no drive found"):
+            inputs.expand_inputs(["memory://fleet-test/nothing-*.mcap"])
+    finally:
+        fs.rm("/fleet-test", recursive=True)

@@ -18,13 +18,20 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 PROG = "liftoff-fleet"
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line (``liftoff-fleet: error: ...``), exit code 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{PROG}: error: {message} (see {PROG} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog=PROG,
         description="Replay every drive (rosbag2 MCAP) through the offline liftoff monitor "
         "as Dask tasks; write drives.parquet, events.parquet and report.html.",

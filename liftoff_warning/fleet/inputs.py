@@ -87,36 +87,21 @@ def _expand_url(arg: str) -> list[Found]:
         import fsspec
 
         fs, _, paths = fsspec.get_fs_token_paths(arg)
-        proto = arg.split("://", 1)[0]
         out = []
         for p in paths:
             info = fs.info(p)
             if info.get("type") == "directory":
-                subs = [q for q in fs.glob(p.rstrip("/") + "/*.mcap")]
-                infos = [fs.info(q) for q in subs]
+                infos = [fs.info(q) for q in fs.glob(p.rstrip("/") + "/*.mcap")]
             else:
                 infos = [info]
             for inf in infos:
-                name = str(inf["name"])
-                url = (
-                    name
-                    if "://" in name
-                    else f"{proto}://{name.lstrip('/') if proto != 'memory' else name}"
-                )
-                out.append(
-                    Found(
-                        url,
-                        url.rstrip("/").rsplit("/", 1)[-1],
-                        int(inf.get("size") or 0),
-                        _mtime(inf),
-                    )
-                )
+                url = fs.unstrip_protocol(str(inf["name"]))
+                name = url.rstrip("/").rsplit("/", 1)[-1]
+                out.append(Found(url, name, int(inf.get("size") or 0), _mtime(inf)))
         return out
-    except FleetUserError:
-        raise
     except (ImportError, ValueError) as exc:
         raise FleetUserError(f"{arg}: {exc}") from None
-    except (OSError, FileNotFoundError) as exc:
+    except OSError as exc:
         raise FleetUserError(f"{arg}: {exc.strerror or exc}") from None
 
 
