@@ -71,12 +71,24 @@ def excerpt(src: Path, dest: Path, start_s: float, dur_s: float) -> Path:
     return dest
 
 
+LOOP_CPU: list[float] = []
+
+
 def loop_baseline(paths: list[Path], tables: dict[str, object]) -> float:
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for p in paths:
         lt = tables["thesis-unloaded" if "unloaded" in p.name else "thesis-loaded"]
         replay_offline(p, lt.table, MonitorParams(), keep_series=False)  # type: ignore[attr-defined]
+    LOOP_CPU.append(time.process_time() - c0)
     return time.perf_counter() - t0
+
+
+def _cpu() -> float:
+    import psutil
+
+    t = psutil.Process().cpu_times()
+    return float(t.user + t.system)
 
 
 def fleet_once(drives: Path, tmap: Path, out: Path, workers: int, **kw: object) -> dict:
@@ -87,11 +99,13 @@ def fleet_once(drives: Path, tmap: Path, out: Path, workers: int, **kw: object) 
     t_start = time.perf_counter() - t0
     try:
         plan = prepare([str(drives)], trailer_map=str(tmap))
+        w0 = client.run(_cpu)
+        c0 = _cpu()
         res = run_fleet(plan, out, client=client, progress=None, **kw)  # type: ignore[arg-type]
-        if workers:
-            import psutil
-
-            res["worker_rss"] = client.run(lambda: psutil.Process().memory_info().rss)
+        res["client_cpu_s"] = _cpu() - c0
+        w1 = client.run(_cpu)
+        res["worker_cpu_s"] = sum(w1[k] - w0[k] for k in w1)
+        res["worker_rss"] = client.run(lambda: __import__("psutil").Process().memory_info().rss)
     finally:
         client.close()
         cluster.close()
@@ -156,6 +170,15 @@ def main() -> int:
                 f" {st.errors} errors)"
             )
         t1, t2 = runs[1]["stats"].wall_s, runs[2]["stats"].wall_s
+        n = len(paths)
+        print(
+            f"  CPU per drive: loop {min(LOOP_CPU) / n * 1000:.0f} ms; fleet, 1 worker: task "
+            f"{runs[1]['worker_cpu_s'] / n * 1000:.0f} ms + client/scheduler "
+            f"{runs[1]['client_cpu_s'] / n * 1000:.0f} ms; 2 workers: tasks "
+            f"{runs[2]['worker_cpu_s'] / n * 1000:.0f} ms + client/scheduler "
+            f"{runs[2]['client_cpu_s'] / n * 1000:.0f} ms (includes the final step)"
+        )
+        print(f"  load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs (shared machine)")
         print(f"  2 workers / 1 worker throughput: {t1 / t2:.2f}x (target >= 1.7x)")
         print(f"  1 worker / single-process loop:  {base / t1:.2f}x (target >= 0.9x)")
         with_startup = base / (t1 + runs[1]["startup_s"] + runs[1]["combine_s"])

@@ -83,7 +83,10 @@ def _fail(msg: str) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # usage errors (2) and --help (0) as a return code
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         return _run(args)
     except KeyboardInterrupt:

@@ -210,7 +210,7 @@ def _hist_svg(
     return "".join(parts)
 
 
-def _timeline_svg(row: Mapping[str, Any], w: int = 600, h: int = 150) -> str:
+def _timeline_svg(row: Mapping[str, Any], w: int = 570, h: int = 150) -> str:
     tl = row["timeline"]
     t = tl["t_s"]
     left, right, top, bot = 36, 8, 8, 22
