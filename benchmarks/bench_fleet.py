@@ -11,7 +11,8 @@ In one run, on copies (hard links) of the bundled bags in a temporary directory:
 * ``--big`` drives (default 10,000: hard links of one short excerpt of a bundled drive, so
   that the run takes minutes, not hours) on 2 workers, sampling the RSS of this process
   (client + the LocalCluster's scheduler, which runs in it) every 500 drives: it must not
-  grow with the number of drives (bounded submission window).
+  grow with the number of drives (bounded submission window); ``--noop N`` measures the
+  same loop with no-op tasks, i.e. what distributed itself grows by.
 
 Each timing is the best of ``--repeat`` runs.  Run: ``python -m benchmarks.bench_fleet
 [--drives 40] [--big 10000] [--repeat 2]``.  Starts no DDS; listens on 127.0.0.1 only.
@@ -122,6 +123,37 @@ def _warm(path: str) -> None:
     replay_offline(path, load_liftoff_table("thesis-loaded").table, keep_series=False)
 
 
+def _noop(i: int) -> dict[str, object]:
+    return {"i": i, "pad": "x" * 2000}
+
+
+def noop_rss(n: int, window: int = 8) -> list[tuple[int, int]]:
+    """RSS of this process over ``n`` no-op tasks, same bounded as_completed loop: what the
+    distributed client + scheduler alone grow by (the baseline for the 10k-drive figure)."""
+    from distributed import as_completed
+
+    client, cluster = make_client(None, 2)
+    out = []
+    try:
+        it = iter(range(n))
+        first = [client.submit(_noop, i, key=f"noop-{i}", pure=False) for i in range(window)]
+        for _ in range(window):
+            next(it)
+        ac = as_completed(first)
+        for done, f in enumerate(ac, start=1):
+            f.result()
+            f.release()
+            k = next(it, None)
+            if k is not None:
+                ac.add(client.submit(_noop, k, key=f"noop-{k}", pure=False))
+            if done % 1000 == 0:
+                out.append((done, rss()))
+    finally:
+        client.close()
+        cluster.close()
+    return out
+
+
 def rss() -> int:
     import psutil
 
@@ -134,6 +166,7 @@ def main() -> int:
     ap.add_argument("--big", type=int, default=10_000, help="drives of the memory run (0: skip)")
     ap.add_argument("--excerpt-s", type=float, default=3.0)
     ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--noop", type=int, default=0, help="also: RSS over N no-op tasks")
     args = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="bench-fleet-"))
     try:
@@ -222,6 +255,14 @@ def main() -> int:
             print(
                 f"  part files: {parts / MiB:.0f} MiB; report.html "
                 f"{(tmp / 'outbig' / 'report.html').stat().st_size / MiB:.1f} MiB"
+            )
+        if args.noop:
+            samples = noop_rss(args.noop)
+            a, b = samples[0], samples[-1]
+            print(
+                f"\n{args.noop} no-op tasks, same windowed loop (bare distributed): RSS "
+                f"{a[1] / MiB:.0f} MiB at {a[0]} -> {b[1] / MiB:.0f} MiB at {b[0]} "
+                f"({(b[1] - a[1]) / max(b[0] - a[0], 1) * 1000 / 1024:+.1f} KiB per 1,000)"
             )
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
