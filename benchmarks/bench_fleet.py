@@ -181,6 +181,7 @@ def main() -> int:
             f"{msgs} messages, {os.cpu_count()} CPUs"
         )
         loop_baseline(paths[:3], tables)  # warm-up (imports, caches)
+        LOOP_CPU.clear()
         base = min(loop_baseline(paths, tables) for _ in range(args.repeat))
         print(
             f"  single-process loop of replay_offline: {base:6.2f} s  "
