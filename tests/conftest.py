@@ -6,6 +6,7 @@ This module runs before any test imports rclpy, so every rclpy process started b
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import sys
 import tempfile
@@ -43,12 +44,8 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 # The ROS harness (node_helpers.py) lives in tests/ros; make it importable from any layer.
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "ros"))
 sys.path.insert(0, os.path.dirname(__file__))  # tests/oracles.py
-try:
-    import rclpy  # noqa: F401
-
-    HAVE_ROS = True
-except ImportError:  # an offline-only install: the ROS layer is skipped, cleanly
-    HAVE_ROS = False
+# Found, not imported: the offline layers' tests check that they never import rclpy.
+HAVE_ROS = importlib.util.find_spec("rclpy") is not None
 collect_ignore_glob = [] if HAVE_ROS else ["ros/*"]
 #: .ci/run sets this: a ROS test that is skipped (or not collected) fails the run there.
 REQUIRE_ROS = os.environ.get("LIFTOFF_REQUIRE_ROS") == "1"

@@ -128,7 +128,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _monitor_params(items: Sequence[str]) -> MonitorParams:
+def parse_monitor_params(items: Sequence[str]) -> MonitorParams:
     known = {f.name: f for f in fields(MonitorParams)}
     defaults = MonitorParams()
     kw: dict[str, Any] = {}
@@ -187,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 progress=progress,
             )
         else:
-            params = _monitor_params(args.params)
+            params = parse_monitor_params(args.params)
             loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides)
             recorded = bag_custom_data(args.bag).get("trailer")
             if not args.trailer and recorded and recorded != DEFAULT_PRESET and not args.quiet:
