@@ -859,8 +859,10 @@ def test_fast_reader_matches_mcap_ros2_on_arbitrary_messages() -> None:
             if topic == "/t":
                 want = (m.twist.linear.x,)
             else:
-                o, a = m.orientation, m.angular_velocity
-                want = (o.x, o.y, o.z, o.w, a.x, a.y, a.z)
+                o, a, f = m.orientation, m.angular_velocity, m.linear_acceleration
+                want = (o.x, o.y, o.z, o.w, m.orientation_covariance[0], a.x, a.y, a.z)
+                want += (m.angular_velocity_covariance[0], f.x, f.y, f.z)
+                want += (m.linear_acceleration_covariance[0],)
             np.testing.assert_array_equal(np.array(g[3]), np.array(want))
 
     check()

@@ -1,8 +1,9 @@
-"""rosbag2-style YAML (as yaml-cpp's ``YAML::Dump`` writes it) and QoS profiles.
+"""rosbag2-style YAML (as yaml-cpp's ``YAML::Dump`` writes it) and QoS profiles, via PyYAML.
 
-Only what rosbag2 metadata needs: block maps and sequences of maps/scalars, ints, bools,
-strings, null. No trailing newline, sequences in maps indented by two, empty sequences as
-``[]`` on their own line, null as ``~``, like the files rosbag2 writes.
+What rosbag2 metadata needs: block maps and sequences of maps/scalars, ints, bools, strings,
+null. No trailing newline, sequences in maps indented by two, empty sequences as ``[]`` on
+their own line, null as ``~``, like the files rosbag2 writes (PyYAML's emitter, configured
+in :class:`_Dumper`; the bundled bags are byte-identical to the former hand-written emitter).
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
+
+import yaml
 
 __all__ = ["QOS_PRESETS", "QosPreset", "QosProfile", "dump_yaml", "qos_preset_of"]
 
@@ -71,99 +74,90 @@ _RESERVED = frozenset(
 )
 
 
-def _scalar(v: Any) -> str:
-    if v is None:
-        return "~"
-    if v is True:
-        return "true"
-    if v is False:
-        return "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
-    s = str(v)
-    if _PLAIN.fullmatch(s) and s.lower() not in _RESERVED:
-        return s
-    esc = (
-        s.replace("\\", "\\\\")
-        .replace('"', '\\"')
-        .replace("\n", "\\n")
-        .replace("\t", "\\t")
-        .replace("\r", "\\r")
-    )
-    return f'"{esc}"'
+class _Dumper(yaml.SafeDumper):
+    """PyYAML configured to write what yaml-cpp's ``YAML::Dump`` writes for rosbag2.
+
+    Differences from PyYAML's defaults: sequences in maps are indented, ``None`` is ``~``,
+    strings are plain only when yaml-cpp leaves them plain (else double-quoted, never
+    single-quoted), no line wrapping, and an empty map/sequence that is a map value goes on
+    its own line (``key:\n  []``).
+    """
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
+        super().increase_indent(flow, False)
+
+    def choose_scalar_style(self) -> str:
+        style = super().choose_scalar_style()
+        return '"' if style == "'" else style
+
+    def _own_line(self) -> None:
+        if self.flow_level == 0 and self.mapping_context and not self.root_context:
+            indent: int | None = self.indent  # type: ignore[has-type]
+            self.indent = (indent or 0) + self.best_indent
+            self.write_indent()
+            self.indent = indent
+
+    def expect_flow_sequence(self) -> None:
+        self._own_line()
+        super().expect_flow_sequence()
+
+    def expect_flow_mapping(self) -> None:
+        self._own_line()
+        super().expect_flow_mapping()
 
 
-def _entry(head: str, v: Any, indent: int, out: list[str]) -> None:
-    if isinstance(v, Mapping):
-        out.append(head)
-        if v:
-            _map(v, indent + 2, out)
-        else:
-            out.append(" " * (indent + 2) + "{}")
-    elif isinstance(v, list | tuple):
-        out.append(head)
-        if v:
-            _seq(v, indent + 2, out)
-        else:
-            out.append(" " * (indent + 2) + "[]")
-    else:
-        out.append(f"{head} {_scalar(v)}")
+def _represent_str(dumper: yaml.SafeDumper, s: str) -> yaml.ScalarNode:
+    plain = _PLAIN.fullmatch(s) is not None and s.lower() not in _RESERVED
+    return dumper.represent_scalar("tag:yaml.org,2002:str", s, style=None if plain else '"')
 
 
-def _map(d: Mapping[str, Any], indent: int, out: list[str]) -> None:
-    pad = " " * indent
-    for k, v in d.items():
-        _entry(f"{pad}{_scalar(k)}:", v, indent, out)
+def _represent_none(dumper: yaml.SafeDumper, _: None) -> yaml.ScalarNode:
+    return dumper.represent_scalar("tag:yaml.org,2002:null", "~")
 
 
-def _seq(items: list[Any] | tuple[Any, ...], indent: int, out: list[str]) -> None:
-    pad = " " * indent
-    for it in items:
-        if isinstance(it, Mapping) and it:
-            for i, (k, v) in enumerate(it.items()):
-                lead = f"{pad}- " if i == 0 else f"{pad}  "
-                _entry(f"{lead}{_scalar(k)}:", v, indent + 2, out)
-        elif isinstance(it, Mapping | list | tuple):
-            raise ValueError("nested empty maps / sequences of sequences are not supported")
-        else:
-            out.append(f"{pad}- {_scalar(it)}")
+_Dumper.add_representer(str, _represent_str)
+_Dumper.add_representer(type(None), _represent_none)
+_Dumper.add_representer(tuple, yaml.SafeDumper.represent_list)
 
 
 def dump_yaml(node: Mapping[str, Any] | list[Any]) -> str:
     """Serialise ``node`` the way yaml-cpp's ``YAML::Dump`` does (no trailing newline)."""
-    out: list[str] = []
-    if isinstance(node, Mapping):
-        if not node:
-            return "{}"
-        _map(node, 0, out)
-    else:
-        if not node:
-            return "[]"
-        _seq(node, 0, out)
-    return "\n".join(out)
+    text = yaml.dump(
+        node,
+        Dumper=_Dumper,
+        default_flow_style=False,
+        sort_keys=False,
+        allow_unicode=True,
+        indent=2,
+        width=1 << 30,
+    )
+    return text.rstrip("\n")
 
 
-_REL = re.compile(r"^\s*-?\s*reliability:\s*(\S+)", re.MULTILINE)
-_DUR = re.compile(r"^\s*-?\s*durability:\s*(\S+)", re.MULTILINE)
 # metadata versions <= 8 store the enums as integers (rmw_qos_*_policy_t)
 _REL_INT = {"1": "reliable", "2": "best_effort"}
 _DUR_INT = {"1": "transient_local", "2": "volatile"}
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 def qos_preset_of(offered_qos_profiles: str) -> str | None:
     """Map serialised offered QoS profiles onto ``"sensor"``/``"reliable"``/``"latched"``.
 
-    Reads the first profile only (string or integer enums). Returns ``None`` if the text has
-    no recognisable reliability/durability.
+    Reads the first profile only (string or integer enums). Returns ``None`` if the text is
+    not YAML or has no recognisable reliability/durability.
     """
-    r = _REL.search(offered_qos_profiles)
-    d = _DUR.search(offered_qos_profiles)
+    try:
+        doc = yaml.load(offered_qos_profiles, Loader=_Loader)  # CSafeLoader / SafeLoader
+    except yaml.YAMLError:
+        return None
+    first = doc[0] if isinstance(doc, list) and doc else doc
+    if not isinstance(first, dict):
+        return None
+    r, d = first.get("reliability"), first.get("durability")
     if r is None or d is None:
         return None
-    rel = _REL_INT.get(r.group(1), r.group(1).strip("\"'"))
-    dur = _DUR_INT.get(d.group(1), d.group(1).strip("\"'"))
+    rel = _REL_INT.get(str(r), str(r))
+    dur = _DUR_INT.get(str(d), str(d))
     if rel == "best_effort":
         return "sensor"
     if rel == "reliable":

@@ -246,6 +246,12 @@ class DecodedMessage:
     message: Any
 
 
+def _decoder_factory() -> Any:
+    from mcap_ros2.decoder import DecoderFactory
+
+    return DecoderFactory()
+
+
 def _iter_generic(
     path: PathLike,
     topics: Iterable[str] | None,
@@ -257,6 +263,7 @@ def _iter_generic(
         scanner = Scanner(fh, size, name, validate_crcs=validate_crcs)
         wanted = _resolve_topics(scanner, topics)
         decoders: dict[int, Any] = {}
+        factory: Any = _decoder_factory() if decode else None
         orderer = _ListOrderer()
         counts: dict[int, int] = {}
         err: BagError | None = None
@@ -293,13 +300,15 @@ def _iter_generic(
                     "Schema",
                     ch.topic,
                 )
-            from mcap_ros2._dynamic import generate_dynamic
+            from mcap.records import Schema
 
             try:
                 sink = io.StringIO()  # the vendored rosidl parser prints its complaints
                 with redirect_stdout(sink), redirect_stderr(sink):
-                    fns = generate_dynamic(sc.name, sc.data.decode("utf-8"))
-                fn = fns[sc.name]
+                    schema = Schema(id=sc.id, name=sc.name, encoding=sc.encoding, data=sc.data)
+                    fn = factory.decoder_for("cdr", schema)
+                if fn is None:
+                    raise ValueError("mcap_ros2 has no decoder for it")
             except Exception as exc:
                 raise scanner.error(
                     f"topic {ch.topic!r}: schema {sc.name!r} at {sc.where} does not parse as "
