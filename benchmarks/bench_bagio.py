@@ -340,9 +340,11 @@ def fuzz_compare() -> dict[str, dict[str, int]]:
     import re
     import zlib
 
-    spec = importlib.util.spec_from_file_location("fuzz", REPO / "tests" / "test_fuzz_replay.py")
+    path = REPO / "tests" / "test_fuzz_replay.py"
+    spec = importlib.util.spec_from_file_location("liftoff_fuzz_cases", path)
     assert spec is not None and spec.loader is not None
     fz = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = fz
     spec.loader.exec_module(fz)
     from liftoff_model import build_table, load_trailer
 

@@ -8,6 +8,7 @@ then, depth first, for each dependency (sorted, each once) a newline, a line of 
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import re
@@ -16,10 +17,11 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ._errors import BagWarning
 
-__all__ = ["DefinitionLibrary", "MessageDefinition", "split_type_name"]
+__all__ = ["DefinitionLibrary", "MessageDefinition", "field_defaults", "split_type_name"]
 
 # Same expressions as rosbag2_cpp/message_definitions/local_message_definition_source.cpp.
 _PACKAGE_TYPENAME = re.compile(r"^([a-zA-Z0-9_]+)/(?:msg/|srv/)?([a-zA-Z0-9_]+)$")
@@ -243,3 +245,60 @@ class DefinitionLibrary:
         d = MessageDefinition(full_name, text, h, files)
         self._cache[full_name] = d
         return d
+
+
+_SECTION = re.compile(r"^={80}\n", re.MULTILINE)
+_DEFAULT_LINE = re.compile(
+    r"^\s*([A-Za-z][\w/]*(?:<=\d+)?(?:\[[^\]]*\])?)\s+([A-Za-z]\w*)\s+(\S.*)$"
+)
+_FLOATS = ("float32", "float64")
+
+
+def _default_value(typ: str, raw: str) -> Any:
+    base = typ.split("[", 1)[0].split("<=", 1)[0]
+    if "[" in typ:  # array default: [a, b, ...]
+        inner = raw.strip()
+        if not (inner.startswith("[") and inner.endswith("]")):
+            raise ValueError(f"array default {raw!r} is not [...]")
+        items = [x.strip() for x in inner[1:-1].split(",") if x.strip()]
+        return [_default_value(base, x) for x in items]
+    if base == "bool":
+        return raw.strip().lower() in ("true", "1")
+    if base in _FLOATS:
+        return float(raw)
+    if base in ("string", "wstring"):
+        text = raw.strip()
+        return ast.literal_eval(text) if text[:1] in ("'", '"') else text
+    if base in _PRIMITIVES or base == "wstring":
+        return int(raw, 0)
+    raise ValueError(f"default value for non-primitive type {typ!r}")
+
+
+def field_defaults(type_name: str, text: str) -> dict[str, dict[str, Any]]:
+    """Default values declared in concatenated ros2msg text: ``{pkg/msg/Type: {field: value}}``.
+
+    ``.msg`` fields may carry a default after the name (``float64 w 1`` in
+    geometry_msgs/Quaternion, ``uint8 level 255``); rosidl and rclpy fill them in, so the
+    writer must too. ``rosbags`` parses but does not keep them, hence this small reader of
+    that one thing (constants ``NAME=value`` and comments are skipped).
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for i, part in enumerate(_SECTION.split(text)):
+        if i == 0:
+            name, body = type_name, part
+        else:
+            head, _, body = part.partition("\n")
+            name = head.strip().removeprefix("MSG:").strip()
+        pkg, short = split_type_name(name)
+        found: dict[str, Any] = {}
+        for raw in body.splitlines():
+            line = raw.split("#", 1)[0] if "'" not in raw and '"' not in raw else raw
+            m = _DEFAULT_LINE.match(line.rstrip())
+            if m is None or "=" in m.group(2) or m.group(3).startswith("="):
+                continue
+            value = m.group(3).strip()
+            if "#" in value and value[:1] not in ("'", '"'):
+                value = value.split("#", 1)[0].strip()
+            found[m.group(2)] = _default_value(m.group(1), value)
+        out.setdefault(f"{pkg}/msg/{short}", found)
+    return out

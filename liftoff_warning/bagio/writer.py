@@ -22,10 +22,10 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Any, Literal
 
+import numpy as np
 from mcap.writer import CompressionType, Writer
-from mcap_ros2._dynamic import serialize_dynamic
 
-from ._msgdefs import DefinitionLibrary, MessageDefinition
+from ._msgdefs import DefinitionLibrary, MessageDefinition, field_defaults
 from ._yaml import QOS_PRESETS, QosProfile, dump_yaml
 
 __all__ = ["LIBRARY", "BagSummary", "BagWriter", "to_plain"]
@@ -47,8 +47,8 @@ _COMPRESSION = {
 def to_plain(value: Any) -> Any:
     """Convert a message (dict, rclpy message, dataclass, simple object) to dicts and lists.
 
-    numpy arrays and scalars become lists and Python numbers (``mcap_ros2`` rejects numpy);
-    ``bytes`` stay bytes (``uint8[]`` fields).
+    numpy arrays and scalars become lists and Python numbers; ``bytes`` stay bytes
+    (``uint8[]`` fields).
     """
     if value is None or isinstance(value, str | bytes | bool | int | float):
         return value
@@ -75,6 +75,99 @@ def to_plain(value: Any) -> Any:
     if hasattr(value, "__dict__"):
         return {k: to_plain(v) for k, v in vars(value).items() if not k.startswith("_")}
     raise TypeError(f"cannot convert {type(value).__name__} to a ROS message field")
+
+
+# ROS 2 primitive -> numpy dtype of rosbags' arrays and sequences of that primitive.
+_DTYPES = {
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+_BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4  # rosbags.typesys.Nodetype values
+
+
+class CdrEncoder:
+    """Plain values (see :func:`to_plain`) -> CDR bytes, with ``rosbags``' public typestore.
+
+    The type (``pkg/msg/Type``) and its dependencies come from the concatenated ``ros2msg``
+    text (``get_types_from_msg``, ``Typestore.register``); ``Typestore.serialize_cdr``
+    writes XCDR1 little endian as rmw_fastrtps does, padding bytes zero. Fields missing from
+    the value get ROS defaults (0, ``""``, ``False``, zeroed arrays, empty sequences); keys
+    that are not fields are ignored.
+    """
+
+    def __init__(self, type_name: str, text: str) -> None:
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+        self.type_name = type_name
+        self.store = get_typestore(Stores.EMPTY)
+        self.store.register(get_types_from_msg(text, type_name))
+        self._defaults = field_defaults(type_name, text)
+        self._plans: dict[str, tuple[type, list[tuple[str, int, Any, Any]]]] = {}
+
+    def _plan(self, type_name: str) -> tuple[type, list[tuple[str, int, Any, Any]]]:
+        plan = self._plans.get(type_name)
+        if plan is None:
+            _consts, fields = self.store.fielddefs[type_name]
+            defaults = self._defaults.get(type_name, {})
+            plan = self._plans[type_name] = (
+                self.store.types[type_name],
+                [(name, int(desc[0]), desc[1], defaults.get(name)) for name, desc in fields],
+            )
+        return plan
+
+    def _value(self, node: int, desc: Any, v: Any, where: str) -> Any:
+        if node == _NAME:
+            return self._build(desc, {} if v is None else v, f"{where}.")
+        if node == _BASE:
+            prim = desc[0]
+            if v is None:
+                return "" if prim in ("string", "wstring") else (False if prim == "bool" else 0)
+            if prim in ("string", "wstring"):
+                if not isinstance(v, str):
+                    raise TypeError(f"{where}: expected str, got {type(v).__name__}")
+            elif isinstance(v, bytes | str) and len(v) == 1:  # rclpy byte / char values
+                return v[0] if isinstance(v, bytes) else ord(v)
+            return v
+        (sub_node, sub_desc), size = desc
+        if sub_node == _BASE and sub_desc[0] in _DTYPES:
+            dtype = _DTYPES[sub_desc[0]]
+            if v is None:
+                return np.zeros(size if node == _ARRAY else 0, dtype)
+            if isinstance(v, list) and v and all(isinstance(x, bytes) for x in v):
+                v = b"".join(v)  # rclpy byte[]: a list of 1-byte bytes
+            if isinstance(v, bytes):
+                return np.frombuffer(v, np.uint8).astype(dtype)
+            return np.asarray(v, dtype=dtype).reshape(-1)
+        if v is None:
+            v = [None] * size if node == _ARRAY else []
+        return [self._value(sub_node, sub_desc, x, f"{where}[{i}]") for i, x in enumerate(v)]
+
+    def _build(self, type_name: str, value: Any, where: str) -> Any:
+        cls, fields = self._plan(type_name)
+        if not isinstance(value, Mapping):
+            raise TypeError(f"{where or 'message'}: expected a mapping for {type_name}")
+        return cls(
+            **{
+                name: self._value(node, desc, value.get(name, default), f"{where}{name}")
+                for name, node, desc, default in fields
+            }
+        )
+
+    def __call__(self, value: Any) -> bytes:
+        """Encode ``value`` (plain dicts/lists/numbers, e.g. from :func:`to_plain`)."""
+        msg = self._build(self.type_name, value, "")
+        return bytes(self.store.serialize_cdr(msg, self.type_name))
 
 
 def _time(value: Any, name: str) -> int:
@@ -202,6 +295,7 @@ class BagWriter:
         )
         self._writer.start(profile="ros2", library=library)
         self._schemas: dict[str, int] = {}
+        self._encoders: dict[str, CdrEncoder] = {}
         self._topics: dict[str, _Topic] = {}
         self._count = 0
         self._t_min = _TIME_MAX
@@ -261,14 +355,12 @@ class BagWriter:
                 "topic_type_hash": definition.type_hash,
             },
         )
-        encoders = serialize_dynamic(definition.type_name, definition.text)
+        encoder = self._encoders.get(definition.type_name)
+        if encoder is None:
+            encoder = CdrEncoder(definition.type_name, definition.text)
+            self._encoders[definition.type_name] = encoder
         self._topics[topic] = _Topic(
-            topic,
-            definition.type_name,
-            profile,
-            definition,
-            channel_id,
-            encoders[definition.type_name],
+            topic, definition.type_name, profile, definition, channel_id, encoder
         )
         return definition
 
@@ -309,7 +401,7 @@ class BagWriter:
         t = self._topic(topic)
         try:
             data = t.encoder(to_plain(msg))
-        except Exception as exc:  # mcap_ros2 raises ValueError/struct.error/TypeError...
+        except Exception as exc:  # rosbags/numpy raise ValueError/struct.error/TypeError...
             raise ValueError(
                 f"cannot encode message for topic {topic!r} as {t.type_name}: {exc}"
             ) from exc
