@@ -177,6 +177,7 @@ def _lib_infos(summary: Any) -> list[TopicInfo]:
             ch.metadata.get("topic_type_hash", ""),
             qos,
             qos_preset_of(qos),
+            sc.data.decode("utf-8", "replace") if sc else "",
         )
     return [by_topic[k] for k in sorted(by_topic)]
 

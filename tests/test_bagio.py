@@ -940,3 +940,127 @@ def test_topic_without_messages_is_not_missing() -> None:
     assert list(iter_decoded(data, ["/imu/data"])) == []
     d = read_inputs(data, ROLES)
     assert len(d["speed"]) == 1 and len(d["imu"]) == 0 and d["imu"].values.shape == (0, 13)
+
+
+# ======================================================= without ROS
+_NO_ROS = r"""
+import importlib.abc, json, sys, warnings
+
+BLOCKED = ("rclpy", "liftoff_msgs", "sensor_msgs", "geometry_msgs", "std_msgs",
+           "builtin_interfaces")
+tried = []
+
+
+class Blocker(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        top = name.split(".")[0]
+        if top in BLOCKED or top.startswith("rosidl"):
+            tried.append(name)
+            raise ImportError(f"blocked for this test: {name}")
+        return None
+
+
+sys.meta_path.insert(0, Blocker())
+from liftoff_warning.bagio import BagWriter, iter_decoded, list_topics, read_inputs
+
+src, out = sys.argv[1], sys.argv[2]
+infos = {t.topic: t for t in list_topics(src)}
+warnings.simplefilter("error")  # no BagWarning: every type hash is known
+t0 = 1_700_000_000_000_000_000
+with BagWriter(out, share_dirs=[]) as w:  # no ROS share/ dirs either
+    for topic in ("/vehicle/speed", "/trailer/imu"):
+        i = infos[topic]
+        w.add_topic(topic, i.type_name, i.qos, schema_text=i.schema_text, type_hash=i.type_hash)
+    w.add_topic("/liftoff/margin", "liftoff_msgs/msg/LiftoffMargin", "reliable")
+    for k in range(3):
+        t = t0 + k * 10_000_000
+        hdr = {"stamp": {"sec": t // 10**9, "nanosec": t % 10**9 + 1}, "frame_id": "base_link"}
+        w.write("/vehicle/speed", {"header": hdr, "twist": {"linear": {"x": 10.0 + k}}}, t)
+        w.write("/trailer/imu", {
+            "header": hdr,
+            "orientation": {"x": 0.01 * k, "w": 1.0},
+            "orientation_covariance": [-1.0] + [0.0] * 8,
+            "angular_velocity": {"z": 0.1 * k},
+            "linear_acceleration": {"y": 0.5 * k, "z": 9.81},
+        }, t)
+        w.write("/liftoff/margin", {"header": hdr, "valid": True, "speed": 10.0 + k,
+                                    "roll_ratio": 0.25 * k, "turn_direction": -1}, t)
+d = read_inputs(out, {"speed": "/vehicle/speed", "imu": "/trailer/imu"})
+margins = [m.message for m in iter_decoded(out, ["/liftoff/margin"])]
+print(json.dumps({
+    "speed": d["speed"].values.tolist(),
+    "speed_stamps": d["speed"].stamp_ns.tolist(),
+    "imu": d["imu"].values.tolist(),
+    "imu_fields": list(d["imu"].fields),
+    "margins": [[m.valid, m.speed, m.roll_ratio, m.turn_direction, m.level, m.header.frame_id]
+                for m in margins],
+    "topics": {t.topic: [t.type_name, t.type_hash, t.schema_text] for t in list_topics(out)},
+    "tried": tried,
+    "loaded": sorted(n for n in sys.modules
+                     if n.split(".")[0] in BLOCKED or n.startswith("rosidl")),
+}))
+"""
+
+
+def test_write_and_read_without_rclpy_or_message_packages(tmp_path: Path) -> None:
+    """BagWriter and the readers need neither rclpy, nor the generated message packages,
+    nor their share/ .msg files: std types from the input bag's schema text, liftoff_msgs
+    (and Header, Time) from bagio's package data."""
+    import os
+    import subprocess
+
+    src = Path(__file__).resolve().parents[1] / "bags" / "double-lane-change-loaded-left.mcap"
+    out = tmp_path / "no_ros.mcap"
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("AMENT", "_ROS", "PYTHON"))}
+    proc = subprocess.run(
+        [sys.executable, "-I", "-c", _NO_ROS, str(src), str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert r["loaded"] == [] and r["tried"] == []
+    assert r["speed"] == [[10.0], [11.0], [12.0]]
+    assert r["speed_stamps"][0] % NS == 1
+    assert r["imu_fields"][:5] == [
+        "orientation.x",
+        "orientation.y",
+        "orientation.z",
+        "orientation.w",
+        "orientation_covariance[0]",
+    ]
+    assert r["imu"][2][:5] == [0.02, 0.0, 0.0, 1.0, -1.0]
+    assert r["imu"][2][9:12] == [0.0, 1.0, 9.81]
+    assert r["margins"] == [
+        [True, 10.0 + k, 0.25 * k, -1, 255, "base_link"] for k in range(3)
+    ]  # level: the .msg default 255
+    src_topics = {t.topic: t for t in list_topics(src)}
+    for topic in ("/vehicle/speed", "/trailer/imu"):
+        type_name, type_hash, text = r["topics"][topic]
+        assert (type_name, type_hash, text) == (
+            src_topics[topic].type_name,
+            src_topics[topic].type_hash,
+            src_topics[topic].schema_text,
+        )
+    margin_type, margin_hash, margin_text = r["topics"]["/liftoff/margin"]
+    assert margin_type == "liftoff_msgs/msg/LiftoffMargin"
+    if (SHARE / "liftoff_msgs/msg/LiftoffMargin.json").is_file():  # same as with ROS
+        with_ros = DefinitionLibrary().get(margin_type)
+        assert (margin_hash, margin_text) == (with_ros.type_hash, with_ros.text)
+    assert margin_hash.startswith("RIHS01_")
+
+
+def test_bundled_msg_files_match_their_sources() -> None:
+    from liftoff_warning.bagio._msgdefs import BUNDLED_SHARE
+
+    repo = Path(__file__).resolve().parents[1]
+    for f in sorted((repo / "msg_schemas" / "msg").glob("*.msg")):
+        assert (BUNDLED_SHARE / "liftoff_msgs" / "msg" / f.name).read_bytes() == f.read_bytes()
+    bundled = sorted(BUNDLED_SHARE.glob("*/msg/*.msg"))
+    assert len(bundled) == len(list((repo / "msg_schemas" / "msg").glob("*.msg"))) + 2
+    for f in bundled:
+        installed = SHARE / f.relative_to(BUNDLED_SHARE)
+        if installed.is_file():
+            assert f.read_bytes() == installed.read_bytes(), f

@@ -21,7 +21,14 @@ from typing import Any
 
 from ._errors import BagWarning
 
-__all__ = ["DefinitionLibrary", "MessageDefinition", "field_defaults", "split_type_name"]
+__all__ = [
+    "BUNDLED_SHARE",
+    "DefinitionLibrary",
+    "MessageDefinition",
+    "field_defaults",
+    "rihs01_hash",
+    "split_type_name",
+]
 
 # Same expressions as rosbag2_cpp/message_definitions/local_message_definition_source.cpp.
 _PACKAGE_TYPENAME = re.compile(r"^([a-zA-Z0-9_]+)/(?:msg/|srv/)?([a-zA-Z0-9_]+)$")
@@ -94,6 +101,30 @@ class MessageDefinition:
     files: tuple[str, ...]
 
 
+#: ``.msg`` files shipped with bagio (package data), searched after everything else so that
+#: the writer works without a ROS install: ``share/liftoff_msgs/msg/*.msg`` (copies of
+#: ``msg_schemas/msg``) and the two types they use, ``std_msgs/Header`` and
+#: ``builtin_interfaces/Time`` (verbatim from ROS 2 Jazzy, Apache-2.0); tests keep them
+#: identical to their sources.
+BUNDLED_SHARE = Path(__file__).resolve().parent / "share"
+
+
+def rihs01_hash(type_name: str, text: str) -> str:
+    """``RIHS01_...`` type hash of ``type_name`` computed from its concatenated ros2msg text.
+
+    Uses ``rosbags`` (``Typestore.hash_rihs01``), which gives rosidl's hash (tested against
+    the installed type-description JSON). Returns ``""`` if the text does not parse.
+    """
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    try:
+        store = get_typestore(Stores.EMPTY)
+        store.register(get_types_from_msg(text, type_name))
+        return str(store.hash_rihs01(type_name))
+    except Exception:  # rosbags raises TypesysError, KeyError, ... on bad text
+        return ""
+
+
 def _default_share_dirs() -> list[Path]:
     dirs = [Path(sys.prefix) / "share"]
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
@@ -118,6 +149,12 @@ class DefinitionLibrary:
         ``share`` directories laid out as ``<share>/<pkg>/msg/<Type>.msg``. Default:
         ``sys.prefix/share`` (where the ``ros-*`` wheels install) and
         ``$AMENT_PREFIX_PATH/*/share``.
+
+    Lookup order: ``msg_dirs``, then ``share_dirs``, then :data:`BUNDLED_SHARE` (liftoff_msgs,
+    std_msgs/Header, builtin_interfaces/Time). Type hashes come from the ``<Type>.json`` rosidl installs next to the ``.msg``; a
+    bundled ``.msg`` without one gets the hash computed by :func:`rihs01_hash`. Standard
+    types (std_msgs, geometry_msgs, sensor_msgs, ...) need a ROS install, or their schema
+    text passed to :meth:`BagWriter.add_topic` (``schema_text=``, e.g. from the input bag).
     """
 
     def __init__(
@@ -139,11 +176,15 @@ class DefinitionLibrary:
                 return p
         return None
 
+    def _bundled_msg(self, pkg: str, name: str) -> Path | None:
+        p = BUNDLED_SHARE / pkg / "msg" / f"{name}.msg"
+        return p if p.is_file() else None
+
     def _find_msg(self, pkg: str, name: str) -> Path | None:
         d = self._msg_dirs.get(pkg)
         if d is not None and (d / f"{name}.msg").is_file():
             return d / f"{name}.msg"
-        return self._installed_msg(pkg, name)
+        return self._installed_msg(pkg, name) or self._bundled_msg(pkg, name)
 
     def _load(self, dep: str) -> tuple[str, Path, str]:
         pkg, name = split_type_name(dep)
@@ -152,7 +193,7 @@ class DefinitionLibrary:
             path = self._find_msg(pkg, name)
             if path is None:
                 where = [str(self._msg_dirs[pkg])] if pkg in self._msg_dirs else []
-                where += [str(s / pkg / "msg") for s in self._share_dirs]
+                where += [str(s / pkg / "msg") for s in [*self._share_dirs, BUNDLED_SHARE]]
                 raise LookupError(
                     f"no definition for {pkg}/msg/{name}: {name}.msg not found in "
                     + ", ".join(where)
@@ -222,6 +263,8 @@ class DefinitionLibrary:
                 same = False
             if same:
                 return self._hash_from_json(installed.with_suffix(".json"), full_name)
+        if used == self._bundled_msg(pkg, name):
+            return rihs01_hash(full_name, self.full_text(full_name)[0])
         return ""
 
     def get(self, type_name: str) -> MessageDefinition:

@@ -70,6 +70,9 @@ class TopicInfo:
         Channel metadata YAML (``""`` if absent).
     qos : str or None
         ``"sensor"``, ``"reliable"``, ``"latched"`` from the first offered profile.
+    schema_text : str
+        The schema's data (concatenated ``.msg`` text for ros2msg; ``""`` without a
+        schema), e.g. for ``BagWriter.add_topic(..., schema_text=...)`` without ROS.
     """
 
     topic: str
@@ -80,6 +83,7 @@ class TopicInfo:
     type_hash: str
     offered_qos_profiles: str
     qos: str | None
+    schema_text: str = ""
 
 
 def _topic_infos(
@@ -105,6 +109,7 @@ def _topic_infos(
             type_hash=ch.metadata.get("topic_type_hash", ""),
             offered_qos_profiles=qos,
             qos=qos_preset_of(qos),
+            schema_text=sc.data.decode("utf-8", "replace") if sc else "",
         )
     return [by_topic[k] for k in sorted(by_topic)]
 

@@ -25,7 +25,13 @@ from typing import IO, Any, Literal
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from ._msgdefs import DefinitionLibrary, MessageDefinition, field_defaults
+from ._msgdefs import (
+    DefinitionLibrary,
+    MessageDefinition,
+    field_defaults,
+    rihs01_hash,
+    split_type_name,
+)
 from ._yaml import QOS_PRESETS, QosProfile, dump_yaml
 
 __all__ = ["LIBRARY", "BagSummary", "BagWriter", "to_plain"]
@@ -304,7 +310,13 @@ class BagWriter:
 
     # ------------------------------------------------------------------ topics
     def add_topic(
-        self, topic: str, type_name: str, qos: str | QosProfile = "sensor"
+        self,
+        topic: str,
+        type_name: str,
+        qos: str | QosProfile = "sensor",
+        *,
+        schema_text: str | None = None,
+        type_hash: str | None = None,
     ) -> MessageDefinition:
         """Register ``topic`` with ``type_name`` (``pkg/msg/Type``) and offered QoS.
 
@@ -312,10 +324,16 @@ class BagWriter:
         ``"latched"`` (reliable, transient local) or a :class:`QosProfile`. Registering the
         same topic again with the same type and QoS is a no-op.
 
+        ``schema_text`` (concatenated ros2msg text, e.g. :attr:`TopicInfo.schema_text` of the
+        input bag) is the fallback when the type's ``.msg`` files are not found (no ROS
+        install); ``type_hash`` then defaults to the input's hash if given, else the one
+        computed from the text (``RIHS01``, via rosbags).
+
         Raises
         ------
         LookupError
-            If the type's ``.msg`` (or a dependency's) is not found.
+            If the type's ``.msg`` (or a dependency's) is not found and no ``schema_text``
+            is given.
         ValueError
             If the topic exists with another type/QoS, or arguments are invalid.
         """
@@ -330,7 +348,7 @@ class BagWriter:
             raise TypeError("qos must be a preset name or a QosProfile")
         if not topic or not isinstance(topic, str):
             raise ValueError("topic must be a non-empty string")
-        definition = self._defs.get(type_name)
+        definition = self._definition(type_name, schema_text, type_hash)
         if topic in self._topics:
             old = self._topics[topic]
             if old.type_name != definition.type_name or old.qos != profile:
@@ -363,6 +381,18 @@ class BagWriter:
             topic, definition.type_name, profile, definition, channel_id, encoder
         )
         return definition
+
+    def _definition(
+        self, type_name: str, schema_text: str | None, type_hash: str | None
+    ) -> MessageDefinition:
+        try:
+            return self._defs.get(type_name)
+        except LookupError:
+            if schema_text is None:
+                raise
+        pkg, name = split_type_name(type_name)
+        full = f"{pkg}/msg/{name}"
+        return MessageDefinition(full, schema_text, type_hash or rihs01_hash(full, schema_text), ())
 
     # ---------------------------------------------------------------- messages
     def _topic(self, topic: str) -> _Topic:
