@@ -329,6 +329,45 @@ def install_library_path(on: bool = True) -> None:
     replay.list_topics = lib_list_topics if on else list_topics  # type: ignore[assignment]
 
 
+def decoded_truncations() -> dict[str, dict[str, int]]:
+    """``iter_decoded`` vs the library's ``iter_decoded_messages`` on truncated copies.
+
+    Cuts at every chunk boundary and mid-chunk of the small bundled bag: counts the
+    messages delivered before the fault (all messages of the complete chunks is right).
+    """
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("liftoff_fuzz_cases", FUZZ_CASES)
+    assert spec is not None and spec.loader is not None
+    fz = sys.modules.get(spec.name) or importlib.util.module_from_spec(spec)
+    if spec.name not in sys.modules:
+        sys.modules[spec.name] = fz
+        spec.loader.exec_module(fz)
+    data = (fz.BAGS / fz.SMALL).read_bytes()
+    lay = fz.layout(data)
+    tally: dict[str, dict[str, int]] = {"hand-written": {}, "library": {}}
+    readers = {"hand-written": iter_decoded, "library": lib_iter_decoded}
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "cut.mcap"
+        for cut in fz.truncation_points(lay, len(data), dense=False):
+            p.write_bytes(data[:cut])
+            for side, reader in readers.items():
+                n, raised = 0, False
+                try:
+                    for _ in reader(p):
+                        n += 1
+                except Exception:
+                    raised = True
+                t = tally[side]
+                t["cuts"] = t.get("cuts", 0) + 1
+                t["messages delivered"] = t.get("messages delivered", 0) + n
+                t["fault raised"] = t.get("fault raised", 0) + raised
+    return tally
+
+
+FUZZ_CASES = REPO / "tests" / "test_fuzz_replay.py"
+
+
 def fuzz_compare() -> dict[str, dict[str, int]]:
     """Run the fuzz suite's truncation and bit-flip cases through the replay on both paths.
 
@@ -341,8 +380,7 @@ def fuzz_compare() -> dict[str, dict[str, int]]:
     import re
     import zlib
 
-    path = REPO / "tests" / "test_fuzz_replay.py"
-    spec = importlib.util.spec_from_file_location("liftoff_fuzz_cases", path)
+    spec = importlib.util.spec_from_file_location("liftoff_fuzz_cases", FUZZ_CASES)
     assert spec is not None and spec.loader is not None
     fz = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = fz
@@ -529,9 +567,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fuzz", action="store_true", help="only: fuzz cases on both paths")
     args = ap.parse_args(argv)
     if args.fuzz:
-        tally = fuzz_compare()
-        for key in sorted({k for t in tally.values() for k in t}):
-            print(f"  {key:<56} " + "  ".join(f"{s} {t.get(key, 0):>4}" for s, t in tally.items()))
+        for title, tally in (
+            ("replay on the fuzz suite's truncations and bit flips", fuzz_compare()),
+            ("iter_decoded on truncated copies of the small bag", decoded_truncations()),
+        ):
+            print(f"{title}:")
+            for key in sorted({k for t in tally.values() for k in t}):
+                cells = "  ".join(f"{s} {t.get(key, 0):>5}" for s, t in tally.items())
+                print(f"  {key:<56} {cells}")
         return 0
 
     bundled = sorted((REPO / "bags").glob("*.mcap"))

@@ -19,9 +19,9 @@ provided" (REP 145).
 
 from __future__ import annotations
 
-import re
 import struct
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = ["FAST_LAYOUTS", "FastLayout", "check_schema"]
 
@@ -82,144 +82,89 @@ FAST_LAYOUTS: dict[str, FastLayout] = {
 
 # Minimal canonical definitions: field types and names that the offsets above rely on.
 _CANON_TEXT = {
-    "builtin_interfaces/Time": "int32 sec\nuint32 nanosec",
-    "std_msgs/Header": "builtin_interfaces/Time stamp\nstring frame_id",
-    "geometry_msgs/Vector3": "float64 x\nfloat64 y\nfloat64 z",
-    "geometry_msgs/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
-    "geometry_msgs/Twist": "Vector3 linear\nVector3 angular",
-    "geometry_msgs/TwistStamped": "std_msgs/Header header\nTwist twist",
-    "sensor_msgs/Imu": (
+    "builtin_interfaces/msg/Time": "int32 sec\nuint32 nanosec",
+    "std_msgs/msg/Header": "builtin_interfaces/Time stamp\nstring frame_id",
+    "geometry_msgs/msg/Vector3": "float64 x\nfloat64 y\nfloat64 z",
+    "geometry_msgs/msg/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
+    "geometry_msgs/msg/Twist": "Vector3 linear\nVector3 angular",
+    "geometry_msgs/msg/TwistStamped": "std_msgs/Header header\nTwist twist",
+    "sensor_msgs/msg/Imu": (
         "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
         "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"
         "float64[9] angular_velocity_covariance\ngeometry_msgs/Vector3 linear_acceleration\n"
         "float64[9] linear_acceleration_covariance"
     ),
 }
-
-_PRIMITIVES = frozenset(
-    {
-        "bool",
-        "byte",
-        "char",
-        "float32",
-        "float64",
-        "int8",
-        "uint8",
-        "int16",
-        "uint16",
-        "int32",
-        "uint32",
-        "int64",
-        "uint64",
-        "string",
-        "wstring",
-    }
-)
-_TYPE_TOKEN = re.compile(r"([A-Za-z][A-Za-z0-9_]*(?:/[A-Za-z0-9_]+){0,2})(<=\d+)?(\[(?:<=)?\d*\])?")
-_FIELD_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-_SEPARATOR = re.compile(r"^={3,}[ \t]*$", re.MULTILINE)
-_MSG_LINE = re.compile(r"MSG:\s*(\S+)\s*$")
-
-Signature = tuple[tuple[str, str], ...]
+_NAME = 2  # rosbags.typesys.Nodetype.NAME
 
 
 class SchemaMismatch(ValueError):
     """The schema text does not describe the layout the fast reader expects."""
 
 
-def _short(name: str) -> str:
-    parts = name.split("/")
-    if len(parts) == 3 and parts[1] in ("msg", "srv"):
-        return f"{parts[0]}/{parts[2]}"
-    return name
+def _parse(text: str, type_name: str) -> dict[str, Any]:
+    """``{pkg/msg/Type: fields}`` of concatenated ros2msg text, parsed by rosbags."""
+    from rosbags.typesys import get_types_from_msg
+
+    try:
+        return {
+            name: fields for name, (_consts, fields) in get_types_from_msg(text, type_name).items()
+        }
+    except Exception as exc:  # rosbags' TypesysError and friends
+        raise SchemaMismatch(f"does not parse as ros2msg ({type(exc).__name__}: {exc})") from None
 
 
-def _norm_type(token: str, pkg: str) -> str:
-    m = _TYPE_TOKEN.fullmatch(token)
-    if m is None:
-        raise SchemaMismatch(f"bad field type {token!r}")
-    base, bound, arr = m.group(1), m.group(2) or "", m.group(3) or ""
-    if base in _PRIMITIVES:
-        return base + bound + arr
-    if "/" in base:
-        base = _short(base)
-    elif base == "Header":
-        base = "std_msgs/Header"
-    else:
-        base = f"{pkg}/{base}"
-    return base + arr
+_CANON: dict[str, Any] = {}
 
 
-def _signature(text: str, pkg: str) -> Signature:
-    fields: list[tuple[str, str]] = []
-    for raw in text.splitlines():
-        line = raw.split("#", 1)[0].strip()
-        if not line:
-            continue
-        toks = line.split()
-        if len(toks) < 2:
-            raise SchemaMismatch(f"line {raw.strip()[:40]!r} is not a field")
-        typ, name = toks[0], toks[1]
-        if "=" in name or (len(toks) > 2 and toks[2].startswith("=")):
-            _norm_type(typ, pkg)  # constant: type must still be valid
-            continue
-        if _FIELD_NAME.fullmatch(name) is None:
-            raise SchemaMismatch(f"bad field name {name!r}")
-        fields.append((_norm_type(typ, pkg), name))
-    return tuple(fields)
+def _canon(name: str) -> Any:
+    if name not in _CANON:
+        _CANON[name] = _parse(_CANON_TEXT[name], name)[name]
+    return _CANON[name]
 
 
-def parse_sections(schema_name: str, text: str) -> dict[str, Signature]:
-    """Split concatenated ros2msg text into ``{pkg/Type: ((type, name), ...)}``.
-
-    Raises
-    ------
-    SchemaMismatch
-        If a section header or a field line does not parse.
-    """
-    out: dict[str, Signature] = {}
-    for i, part in enumerate(_SEPARATOR.split(text)):
-        if i == 0:
-            name, body = _short(schema_name), part
-        else:
-            lines = part.lstrip("\n").split("\n", 1)
-            m = _MSG_LINE.match(lines[0].strip())
-            if m is None:
-                raise SchemaMismatch(f"section {i} does not start with 'MSG: pkg/Type'")
-            name, body = _short(m.group(1)), lines[1] if len(lines) > 1 else ""
-        pkg = name.split("/")[0]
-        out.setdefault(name, _signature(body, pkg))
-    return out
+def _type_str(node: int, desc: Any) -> str:
+    if node == _NAME:
+        return str(desc)
+    if node == 1:  # BASE: (type, string bound)
+        return str(desc[0])
+    (sub_node, sub_desc), size = desc  # ARRAY (3) / SEQUENCE (4)
+    return f"{_type_str(sub_node, sub_desc)}[{size if node == 3 else ''}]"
 
 
-_CANON: dict[str, Signature] = {
-    name: _signature(text, name.split("/")[0]) for name, text in _CANON_TEXT.items()
-}
+def _show(fields: Any) -> list[str]:
+    return [f"{_type_str(node, desc)} {name}" for name, (node, desc) in fields]
 
 
 def check_schema(layout: FastLayout, schema_name: str, text: str) -> None:
     """Check that ``text`` describes ``layout``'s type exactly where the offsets matter.
+
+    The text is parsed with ``rosbags.typesys.get_types_from_msg``; the root type and every
+    type it contains must have exactly the canonical fields (types, names, order, array
+    sizes; constants and comments do not matter).
 
     Raises
     ------
     SchemaMismatch
         Naming the first type whose fields differ or which is missing.
     """
-    sections = parse_sections(schema_name, text)
-    todo = [_short(layout.type_name)]
+    root = schema_name if schema_name.count("/") == 2 else schema_name.replace("/", "/msg/", 1)
+    sections = _parse(text, root)
+    todo = [layout.type_name]
     seen: set[str] = set()
     while todo:
         name = todo.pop()
         if name in seen:
             continue
         seen.add(name)
-        want = _CANON[name]
+        want = _canon(name)
         got = sections.get(name)
         if got is None:
             raise SchemaMismatch(f"schema text has no definition of {name}")
-        if got != want:
-            raise SchemaMismatch(f"{name} fields {list(got)} differ from the expected {list(want)}")
-        for typ, _ in want:
-            base = typ.split("[", 1)[0]
-            if base not in _PRIMITIVES:
-                todo.append(base)
+        if list(got) != list(want):
+            raise SchemaMismatch(
+                f"{name} fields {_show(got)} differ from the expected {_show(want)}"
+            )
+        for _field, (node, desc) in want:
+            if node == _NAME:
+                todo.append(desc)

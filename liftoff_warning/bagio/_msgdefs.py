@@ -151,8 +151,9 @@ class DefinitionLibrary:
         ``$AMENT_PREFIX_PATH/*/share``.
 
     Lookup order: ``msg_dirs``, then ``share_dirs``, then :data:`BUNDLED_SHARE` (liftoff_msgs,
-    std_msgs/Header, builtin_interfaces/Time). Type hashes come from the ``<Type>.json`` rosidl installs next to the ``.msg``; a
-    bundled ``.msg`` without one gets the hash computed by :func:`rihs01_hash`. Standard
+    std_msgs/Header, builtin_interfaces/Time). Type hashes come from the ``<Type>.json``
+    rosidl installs next to the ``.msg``; a bundled ``.msg`` without one gets the hash
+    computed by :func:`rihs01_hash`. Standard
     types (std_msgs, geometry_msgs, sensor_msgs, ...) need a ROS install, or their schema
     text passed to :meth:`BagWriter.add_topic` (``schema_text=``, e.g. from the input bag).
     """

@@ -324,6 +324,26 @@ def _iter_generic(
                 ) from None
             return fn
 
+        def emit(out: list[Any]) -> Iterator[Any]:
+            if not decode:
+                yield from out
+                return
+            for fn, raw, blk, pos in out:
+                try:
+                    msg = fn(raw.data)
+                except Exception as exc:
+                    raise scanner.error(
+                        f"Message on {raw.topic!r} at {blk.where(pos)} (log time "
+                        f"{raw.log_time_ns}) does not decode as {raw.type_name} "
+                        f"({type(exc).__name__}: {exc})",
+                        blk.offset,
+                        "Message",
+                        raw.topic,
+                    ) from None
+                yield DecodedMessage(
+                    raw.topic, raw.type_name, raw.log_time_ns, raw.publish_time_ns, msg
+                )
+
         try:
             for block in scanner.blocks():
                 times: list[int] = []
@@ -344,33 +364,23 @@ def _iter_generic(
                         sc = scanner.schemas.get(ch.schema_id)
                         type_name = sc.name if sc else ""
                         data = bytes(buf[a:b])
-                        if decode:
+                        raw = RawMessage(ch.topic, type_name, log, pub, data)
+                        if decode:  # decoded when yielded: a slice decodes only itself
                             fn = decoders.get(cid)
                             if fn is None:
                                 fn = decoders[cid] = decoder_for(cid, block, pos)
-                            try:
-                                msg = fn(data)
-                            except Exception as exc:
-                                raise scanner.error(
-                                    f"Message on {ch.topic!r} at {block.where(pos)} (log time "
-                                    f"{log}) does not decode as {type_name} "
-                                    f"({type(exc).__name__}: {exc})",
-                                    block.offset,
-                                    "Message",
-                                    ch.topic,
-                                ) from None
-                            items.append(DecodedMessage(ch.topic, type_name, log, pub, msg))
+                            items.append((fn, raw, block, pos))
                         else:
-                            items.append(RawMessage(ch.topic, type_name, log, pub, data))
+                            items.append(raw)
                         times.append(log)
                 except BagError as exc:
                     err = exc
-                yield from orderer.push(times, items, block.watermark)
+                yield from emit(orderer.push(times, items, block.watermark))
                 if err is not None:
                     break
         except BagError as exc:
             err = exc
-        yield from orderer.flush()
+        yield from emit(orderer.flush())
         unseen = (wanted or set()) - {c.topic for c in scanner.channels.values()}
         if err is None and unseen:
             err = _missing_error(scanner, unseen, counts)
