@@ -1064,3 +1064,28 @@ def test_bundled_msg_files_match_their_sources() -> None:
         installed = SHARE / f.relative_to(BUNDLED_SHARE)
         if installed.is_file():
             assert f.read_bytes() == installed.read_bytes(), f
+
+
+def test_every_installed_type_encodes_to_what_rclpy_decodes_field_for_field() -> None:
+    """Defaults from the .msg (Quaternion w 1, level 255, ...) and every field kind, against
+    rclpy: rclpy's own bytes carry uninitialised (and trailing) padding, ours zeros, so the
+    comparison is through rclpy's decoding."""
+    import importlib
+
+    ser = pytest.importorskip("rclpy.serialization")
+    from liftoff_warning.bagio.writer import CdrEncoder, to_plain
+
+    lib = DefinitionLibrary()
+    pkgs = ("builtin_interfaces", "std_msgs", "geometry_msgs", "sensor_msgs", "nav_msgs")
+    pkgs += ("diagnostic_msgs", "rosgraph_msgs", "liftoff_msgs")
+    n = 0
+    for pkg in pkgs:
+        for f in sorted((SHARE / pkg / "msg").glob("*.msg")):
+            cls = getattr(importlib.import_module(f"{pkg}.msg"), f.stem, None)
+            if cls is None:
+                continue
+            d = lib.get(f"{pkg}/msg/{f.stem}")
+            data = CdrEncoder(d.type_name, d.text)(to_plain(cls()))
+            assert ser.deserialize_message(data, cls) == cls(), d.type_name
+            n += 1
+    assert n > 100
