@@ -70,6 +70,9 @@ class TopicInfo:
         Channel metadata YAML (``""`` if absent).
     qos : str or None
         ``"sensor"``, ``"reliable"``, ``"latched"`` from the first offered profile.
+    schema_text : str
+        The schema's data (concatenated ``.msg`` text for ros2msg; ``""`` without a
+        schema), e.g. for ``BagWriter.add_topic(..., schema_text=...)`` without ROS.
     """
 
     topic: str
@@ -80,6 +83,7 @@ class TopicInfo:
     type_hash: str
     offered_qos_profiles: str
     qos: str | None
+    schema_text: str = ""
 
 
 def _topic_infos(
@@ -105,6 +109,7 @@ def _topic_infos(
             type_hash=ch.metadata.get("topic_type_hash", ""),
             offered_qos_profiles=qos,
             qos=qos_preset_of(qos),
+            schema_text=sc.data.decode("utf-8", "replace") if sc else "",
         )
     return [by_topic[k] for k in sorted(by_topic)]
 
@@ -246,6 +251,12 @@ class DecodedMessage:
     message: Any
 
 
+def _decoder_factory() -> Any:
+    from mcap_ros2.decoder import DecoderFactory
+
+    return DecoderFactory()
+
+
 def _iter_generic(
     path: PathLike,
     topics: Iterable[str] | None,
@@ -257,6 +268,7 @@ def _iter_generic(
         scanner = Scanner(fh, size, name, validate_crcs=validate_crcs)
         wanted = _resolve_topics(scanner, topics)
         decoders: dict[int, Any] = {}
+        factory: Any = _decoder_factory() if decode else None
         orderer = _ListOrderer()
         counts: dict[int, int] = {}
         err: BagError | None = None
@@ -293,13 +305,15 @@ def _iter_generic(
                     "Schema",
                     ch.topic,
                 )
-            from mcap_ros2._dynamic import generate_dynamic
+            from mcap.records import Schema
 
             try:
                 sink = io.StringIO()  # the vendored rosidl parser prints its complaints
                 with redirect_stdout(sink), redirect_stderr(sink):
-                    fns = generate_dynamic(sc.name, sc.data.decode("utf-8"))
-                fn = fns[sc.name]
+                    schema = Schema(id=sc.id, name=sc.name, encoding=sc.encoding, data=sc.data)
+                    fn = factory.decoder_for("cdr", schema)
+                if fn is None:
+                    raise ValueError("mcap_ros2 has no decoder for it")
             except Exception as exc:
                 raise scanner.error(
                     f"topic {ch.topic!r}: schema {sc.name!r} at {sc.where} does not parse as "
@@ -309,6 +323,26 @@ def _iter_generic(
                     ch.topic,
                 ) from None
             return fn
+
+        def emit(out: list[Any]) -> Iterator[Any]:
+            if not decode:
+                yield from out
+                return
+            for fn, raw, blk, pos in out:
+                try:
+                    msg = fn(raw.data)
+                except Exception as exc:
+                    raise scanner.error(
+                        f"Message on {raw.topic!r} at {blk.where(pos)} (log time "
+                        f"{raw.log_time_ns}) does not decode as {raw.type_name} "
+                        f"({type(exc).__name__}: {exc})",
+                        blk.offset,
+                        "Message",
+                        raw.topic,
+                    ) from None
+                yield DecodedMessage(
+                    raw.topic, raw.type_name, raw.log_time_ns, raw.publish_time_ns, msg
+                )
 
         try:
             for block in scanner.blocks():
@@ -330,33 +364,23 @@ def _iter_generic(
                         sc = scanner.schemas.get(ch.schema_id)
                         type_name = sc.name if sc else ""
                         data = bytes(buf[a:b])
-                        if decode:
+                        raw = RawMessage(ch.topic, type_name, log, pub, data)
+                        if decode:  # decoded when yielded: a slice decodes only itself
                             fn = decoders.get(cid)
                             if fn is None:
                                 fn = decoders[cid] = decoder_for(cid, block, pos)
-                            try:
-                                msg = fn(data)
-                            except Exception as exc:
-                                raise scanner.error(
-                                    f"Message on {ch.topic!r} at {block.where(pos)} (log time "
-                                    f"{log}) does not decode as {type_name} "
-                                    f"({type(exc).__name__}: {exc})",
-                                    block.offset,
-                                    "Message",
-                                    ch.topic,
-                                ) from None
-                            items.append(DecodedMessage(ch.topic, type_name, log, pub, msg))
+                            items.append((fn, raw, block, pos))
                         else:
-                            items.append(RawMessage(ch.topic, type_name, log, pub, data))
+                            items.append(raw)
                         times.append(log)
                 except BagError as exc:
                     err = exc
-                yield from orderer.push(times, items, block.watermark)
+                yield from emit(orderer.push(times, items, block.watermark))
                 if err is not None:
                     break
         except BagError as exc:
             err = exc
-        yield from orderer.flush()
+        yield from emit(orderer.flush())
         unseen = (wanted or set()) - {c.topic for c in scanner.channels.values()}
         if err is None and unseen:
             err = _missing_error(scanner, unseen, counts)

@@ -22,10 +22,16 @@ from pathlib import Path
 from types import TracebackType
 from typing import IO, Any, Literal
 
+import numpy as np
 from mcap.writer import CompressionType, Writer
-from mcap_ros2._dynamic import serialize_dynamic
 
-from ._msgdefs import DefinitionLibrary, MessageDefinition
+from ._msgdefs import (
+    DefinitionLibrary,
+    MessageDefinition,
+    field_defaults,
+    rihs01_hash,
+    split_type_name,
+)
 from ._yaml import QOS_PRESETS, QosProfile, dump_yaml
 
 __all__ = ["LIBRARY", "BagSummary", "BagWriter", "to_plain"]
@@ -47,8 +53,8 @@ _COMPRESSION = {
 def to_plain(value: Any) -> Any:
     """Convert a message (dict, rclpy message, dataclass, simple object) to dicts and lists.
 
-    numpy arrays and scalars become lists and Python numbers (``mcap_ros2`` rejects numpy);
-    ``bytes`` stay bytes (``uint8[]`` fields).
+    numpy arrays and scalars become lists and Python numbers; ``bytes`` stay bytes
+    (``uint8[]`` fields).
     """
     if value is None or isinstance(value, str | bytes | bool | int | float):
         return value
@@ -75,6 +81,99 @@ def to_plain(value: Any) -> Any:
     if hasattr(value, "__dict__"):
         return {k: to_plain(v) for k, v in vars(value).items() if not k.startswith("_")}
     raise TypeError(f"cannot convert {type(value).__name__} to a ROS message field")
+
+
+# ROS 2 primitive -> numpy dtype of rosbags' arrays and sequences of that primitive.
+_DTYPES = {
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+_BASE, _NAME, _ARRAY, _SEQUENCE = 1, 2, 3, 4  # rosbags.typesys.Nodetype values
+
+
+class CdrEncoder:
+    """Plain values (see :func:`to_plain`) -> CDR bytes, with ``rosbags``' public typestore.
+
+    The type (``pkg/msg/Type``) and its dependencies come from the concatenated ``ros2msg``
+    text (``get_types_from_msg``, ``Typestore.register``); ``Typestore.serialize_cdr``
+    writes XCDR1 little endian as rmw_fastrtps does, padding bytes zero. Fields missing from
+    the value get ROS defaults (0, ``""``, ``False``, zeroed arrays, empty sequences); keys
+    that are not fields are ignored.
+    """
+
+    def __init__(self, type_name: str, text: str) -> None:
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+        self.type_name = type_name
+        self.store = get_typestore(Stores.EMPTY)
+        self.store.register(get_types_from_msg(text, type_name))
+        self._defaults = field_defaults(type_name, text)
+        self._plans: dict[str, tuple[type, list[tuple[str, int, Any, Any]]]] = {}
+
+    def _plan(self, type_name: str) -> tuple[type, list[tuple[str, int, Any, Any]]]:
+        plan = self._plans.get(type_name)
+        if plan is None:
+            _consts, fields = self.store.fielddefs[type_name]
+            defaults = self._defaults.get(type_name, {})
+            plan = self._plans[type_name] = (
+                self.store.types[type_name],
+                [(name, int(desc[0]), desc[1], defaults.get(name)) for name, desc in fields],
+            )
+        return plan
+
+    def _value(self, node: int, desc: Any, v: Any, where: str) -> Any:
+        if node == _NAME:
+            return self._build(desc, {} if v is None else v, f"{where}.")
+        if node == _BASE:
+            prim = desc[0]
+            if v is None:
+                return "" if prim in ("string", "wstring") else (False if prim == "bool" else 0)
+            if prim in ("string", "wstring"):
+                if not isinstance(v, str):
+                    raise TypeError(f"{where}: expected str, got {type(v).__name__}")
+            elif isinstance(v, bytes | str) and len(v) == 1:  # rclpy byte / char values
+                return v[0] if isinstance(v, bytes) else ord(v)
+            return v
+        (sub_node, sub_desc), size = desc
+        if sub_node == _BASE and sub_desc[0] in _DTYPES:
+            dtype = _DTYPES[sub_desc[0]]
+            if v is None:
+                return np.zeros(size if node == _ARRAY else 0, dtype)
+            if isinstance(v, list) and v and all(isinstance(x, bytes) for x in v):
+                v = b"".join(v)  # rclpy byte[]: a list of 1-byte bytes
+            if isinstance(v, bytes):
+                return np.frombuffer(v, np.uint8).astype(dtype)
+            return np.asarray(v, dtype=dtype).reshape(-1)
+        if v is None:
+            v = [None] * size if node == _ARRAY else []
+        return [self._value(sub_node, sub_desc, x, f"{where}[{i}]") for i, x in enumerate(v)]
+
+    def _build(self, type_name: str, value: Any, where: str) -> Any:
+        cls, fields = self._plan(type_name)
+        if not isinstance(value, Mapping):
+            raise TypeError(f"{where or 'message'}: expected a mapping for {type_name}")
+        return cls(
+            **{
+                name: self._value(node, desc, value.get(name, default), f"{where}{name}")
+                for name, node, desc, default in fields
+            }
+        )
+
+    def __call__(self, value: Any) -> bytes:
+        """Encode ``value`` (plain dicts/lists/numbers, e.g. from :func:`to_plain`)."""
+        msg = self._build(self.type_name, value, "")
+        return bytes(self.store.serialize_cdr(msg, self.type_name))
 
 
 def _time(value: Any, name: str) -> int:
@@ -202,6 +301,7 @@ class BagWriter:
         )
         self._writer.start(profile="ros2", library=library)
         self._schemas: dict[str, int] = {}
+        self._encoders: dict[str, CdrEncoder] = {}
         self._topics: dict[str, _Topic] = {}
         self._count = 0
         self._t_min = _TIME_MAX
@@ -210,7 +310,13 @@ class BagWriter:
 
     # ------------------------------------------------------------------ topics
     def add_topic(
-        self, topic: str, type_name: str, qos: str | QosProfile = "sensor"
+        self,
+        topic: str,
+        type_name: str,
+        qos: str | QosProfile = "sensor",
+        *,
+        schema_text: str | None = None,
+        type_hash: str | None = None,
     ) -> MessageDefinition:
         """Register ``topic`` with ``type_name`` (``pkg/msg/Type``) and offered QoS.
 
@@ -218,10 +324,16 @@ class BagWriter:
         ``"latched"`` (reliable, transient local) or a :class:`QosProfile`. Registering the
         same topic again with the same type and QoS is a no-op.
 
+        ``schema_text`` (concatenated ros2msg text, e.g. :attr:`TopicInfo.schema_text` of the
+        input bag) is the fallback when the type's ``.msg`` files are not found (no ROS
+        install); ``type_hash`` then defaults to the input's hash if given, else the one
+        computed from the text (``RIHS01``, via rosbags).
+
         Raises
         ------
         LookupError
-            If the type's ``.msg`` (or a dependency's) is not found.
+            If the type's ``.msg`` (or a dependency's) is not found and no ``schema_text``
+            is given.
         ValueError
             If the topic exists with another type/QoS, or arguments are invalid.
         """
@@ -236,7 +348,7 @@ class BagWriter:
             raise TypeError("qos must be a preset name or a QosProfile")
         if not topic or not isinstance(topic, str):
             raise ValueError("topic must be a non-empty string")
-        definition = self._defs.get(type_name)
+        definition = self._definition(type_name, schema_text, type_hash)
         if topic in self._topics:
             old = self._topics[topic]
             if old.type_name != definition.type_name or old.qos != profile:
@@ -261,16 +373,26 @@ class BagWriter:
                 "topic_type_hash": definition.type_hash,
             },
         )
-        encoders = serialize_dynamic(definition.type_name, definition.text)
+        encoder = self._encoders.get(definition.type_name)
+        if encoder is None:
+            encoder = CdrEncoder(definition.type_name, definition.text)
+            self._encoders[definition.type_name] = encoder
         self._topics[topic] = _Topic(
-            topic,
-            definition.type_name,
-            profile,
-            definition,
-            channel_id,
-            encoders[definition.type_name],
+            topic, definition.type_name, profile, definition, channel_id, encoder
         )
         return definition
+
+    def _definition(
+        self, type_name: str, schema_text: str | None, type_hash: str | None
+    ) -> MessageDefinition:
+        try:
+            return self._defs.get(type_name)
+        except LookupError:
+            if schema_text is None:
+                raise
+        pkg, name = split_type_name(type_name)
+        full = f"{pkg}/msg/{name}"
+        return MessageDefinition(full, schema_text, type_hash or rihs01_hash(full, schema_text), ())
 
     # ---------------------------------------------------------------- messages
     def _topic(self, topic: str) -> _Topic:
@@ -309,7 +431,7 @@ class BagWriter:
         t = self._topic(topic)
         try:
             data = t.encoder(to_plain(msg))
-        except Exception as exc:  # mcap_ros2 raises ValueError/struct.error/TypeError...
+        except Exception as exc:  # rosbags/numpy raise ValueError/struct.error/TypeError...
             raise ValueError(
                 f"cannot encode message for topic {topic!r} as {t.type_name}: {exc}"
             ) from exc

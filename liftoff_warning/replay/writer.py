@@ -50,11 +50,18 @@ def open_output(
         w = BagWriter(out)
     except OSError as exc:
         raise ReplayError(f"cannot write {output}: {exc.strerror or exc}") from None
-    qos = {t.topic: t.qos or "sensor" for t in infos}
-    types = {t.topic: norm_type(t.type_name) for t in infos}
+    by_topic = {t.topic: t for t in infos}
     try:
         for t in topics:
-            w.add_topic(t, types[t], qos.get(t, "sensor"))
+            info = by_topic[t]
+            # the input bag's own definitions: no ROS installation needed to copy them
+            w.add_topic(
+                t,
+                norm_type(info.type_name),
+                info.qos or "sensor",
+                schema_text=info.schema_text or None,
+                type_hash=info.type_hash or None,
+            )
         w.add_topic(MARGIN_TOPIC, MARGIN_TYPE, "reliable")
         w.add_topic(WARNING_TOPIC, WARNING_TYPE, "latched")
     except (LookupError, ValueError) as exc:
