@@ -1009,7 +1009,7 @@ def test_write_and_read_without_rclpy_or_message_packages(tmp_path: Path) -> Non
     import os
     import subprocess
 
-    src = Path(__file__).resolve().parents[1] / "bags" / "double-lane-change-loaded-left.mcap"
+    src = Path(__file__).resolve().parents[2] / "bags" / "double-lane-change-loaded-left.mcap"
     out = tmp_path / "no_ros.mcap"
     env = {k: v for k, v in os.environ.items() if not k.startswith(("AMENT", "_ROS", "PYTHON"))}
     proc = subprocess.run(
@@ -1055,7 +1055,7 @@ def test_write_and_read_without_rclpy_or_message_packages(tmp_path: Path) -> Non
 def test_bundled_msg_files_match_their_sources() -> None:
     from liftoff_warning.bagio._msgdefs import BUNDLED_SHARE
 
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     for f in sorted((repo / "msg_schemas" / "msg").glob("*.msg")):
         assert (BUNDLED_SHARE / "liftoff_msgs" / "msg" / f.name).read_bytes() == f.read_bytes()
     bundled = sorted(BUNDLED_SHARE.glob("*/msg/*.msg"))
