@@ -1,0 +1,1 @@
+"""Independent MuJoCo plant of a tractor-semitrailer (imports mujoco; tests/benchmarks only)."""
