@@ -20,7 +20,7 @@ from liftoff_model import Trailer
 from .build import TRACTOR_ARMATURE_KG, BankRing, build_mjcf, static_rear_side_load_n
 from .config import DriveInput, PlantConfig
 from .truth import PlantResult, PlantStatus, liftoff_summary, wheel_normal_loads
-from .tyre import apply_tyre_forces
+from .tyre import TyreForces
 
 #: Tracking gains of the prescribed tractor (1/s^2, 1/s): critically damped at 20 rad/s.
 KP_PER_S2 = 400.0
@@ -121,6 +121,17 @@ class Plant:
         s_acc = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel"))
         s_gyr = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_gyro"))
         self.acc_adr = int(m.sensor_adr[s_acc])
+        d = self.data
+        self.qpos, self.qvel, self.qfrc = d.qpos, d.qvel, d.qfrc_applied
+        self.tyres = TyreForces(
+            m,
+            d,
+            (self.g_left, self.g_right),
+            (self.b_wheels[0], self.b_wheels[1]),
+            self.b_under,
+            config.friction,
+            config.cornering_coefficient_per_rad,
+        )
         self.gyr_adr = int(m.sensor_adr[s_gyr])
 
     # -- pose -------------------------------------------------------------------------
@@ -158,24 +169,14 @@ class Plant:
         self, xr: float, yr: float, vxr: float, vyr: float, axr: float, ayr: float
     ) -> None:
         """Set the generalised forces: tyres (:mod:`.tyre`) and A's prescribed motion."""
-        d = self.data
-        d.qfrc_applied[:] = 0.0
-        apply_tyre_forces(
-            self.model,
-            d,
-            (self.g_left, self.g_right),
-            (self.b_wheels[0], self.b_wheels[1]),
-            self.b_under,
-            self.config.friction,
-            d.qfrc_applied,
-            self.config.cornering_coefficient_per_rad,
+        self.tyres.apply()
+        qpos, qvel, qfrc, i, j = self.qpos, self.qvel, self.qfrc, self.qx, self.dx
+        qfrc[j] = TRACTOR_ARMATURE_KG * (
+            axr + KV_PER_S * (vxr - qvel[j]) + KP_PER_S2 * (xr - qpos[i])
         )
-        ex = xr - d.qpos[self.qx]
-        ey = yr - d.qpos[self.qx + 1]
-        evx = vxr - d.qvel[self.dx]
-        evy = vyr - d.qvel[self.dx + 1]
-        d.qfrc_applied[self.dx] += TRACTOR_ARMATURE_KG * (axr + KV_PER_S * evx + KP_PER_S2 * ex)
-        d.qfrc_applied[self.dx + 1] += TRACTOR_ARMATURE_KG * (ayr + KV_PER_S * evy + KP_PER_S2 * ey)
+        qfrc[j + 1] = TRACTOR_ARMATURE_KG * (
+            ayr + KV_PER_S * (vyr - qvel[j + 1]) + KP_PER_S2 * (yr - qpos[i + 1])
+        )
 
     def hold(self, duration_s: float) -> None:
         """Keep A still for ``duration_s`` (settling)."""
@@ -227,6 +228,7 @@ class Plant:
                 rec["acc"].append(d.sensordata[self.acc_adr : self.acc_adr + 3].copy())
                 rec["gyr"].append(d.sensordata[self.gyr_adr : self.gyr_adr + 3].copy())
                 rec["left"].append(left)
+                rec["p"].append(d.xpos[self.b_under].copy())
                 rec["right"].append(right)
                 if (
                     not np.all(np.isfinite(d.qpos))
@@ -269,6 +271,7 @@ _RECORD_KEYS = (
     "gyr",
     "left",
     "right",
+    "p",
 )
 
 
@@ -351,6 +354,7 @@ def finish(plant: Plant, path: PathArrays, static: tuple[float, float]) -> Plant
         tractor_x_m=rec["x"],
         tractor_y_m=rec["y"],
         tractor_yaw_rad=rec["yaw"],
+        roll_centre_xyz_m=rec["p"].reshape(-1, 3),
         distance_m=rec["s"],
         curvature_per_m=rec["kappa"],
         speed_mps=rec["v"],

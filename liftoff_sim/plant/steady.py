@@ -7,10 +7,14 @@ The tyres then choose P's actual path (slip, off-tracking); the reported radius 
 measured ``v / yaw rate`` of P at liftoff.
 
 The lateral acceleration of P is ramped: a cosine rise to ``a1``, a hold, then a slow linear
-ramp until a wheel side lifts off.  A coarse pass (fast ramp from a low ``a1``) finds the
-neighbourhood; the fine pass starts at 94 % of it and ramps at ``ramp_rate_mps3``.  The
-roll lag of a ramp is about ``2 zeta / omega_n`` (0.15 s for the loaded preset), so
-0.02 m/s^3 overestimates the liftoff lateral acceleration by ~0.003 m/s^2 (< 0.1 %).
+ramp until a wheel side lifts off.  A coarse pass (0.3 m/s^3 from 1 m/s^2) finds the
+neighbourhood; two fine passes start at 90 % and 97 % of it and ramp at ``ramp_rate_mps3``
+and half that.  A ramp's liftoff lags the steady one in proportion to the rate: the roll
+mode's lag is ``2 zeta / omega_n`` (0.15 s, loaded preset), but the trailer's yaw (swing)
+mode behind the fifth wheel, which must build up the axle's slip angle, lags ~1 s at
+60 m/s (R = 1000 m: +2 % in liftoff lateral acceleration at 0.05 m/s^3, measured).  The
+reported speed is therefore the Richardson extrapolation ``2 v(r/2) - v(r)`` to a zero
+rate; both ramp speeds are kept in the result.
 """
 
 from __future__ import annotations
@@ -30,11 +34,12 @@ from .truth import PlantResult, PlantStatus
 
 @dataclass(frozen=True)
 class QuasiStaticResult:
-    """Liftoff found by a slow speed ramp on a circle.
+    """Liftoff found by slow speed ramps on a circle.
 
-    ``speed_mps`` is P's horizontal speed at the liftoff time (forward and slip),
-    ``lateral_accel_mps2`` = speed x yaw rate there, ``measured_radius_m`` = speed / yaw
-    rate (all ``nan`` without liftoff).
+    ``speed_mps`` is P's horizontal speed (forward and slip) at liftoff and
+    ``measured_radius_m`` P's distance from the circle's centre, both extrapolated to a zero
+    ramp rate from two ramps; ``lateral_accel_mps2 = speed^2 / radius`` (all ``nan``
+    without liftoff).  Roll angles are those of the slower ramp at its liftoff.
     """
 
     radius_m: float
@@ -42,6 +47,10 @@ class QuasiStaticResult:
     speed_mps: float
     lateral_accel_mps2: float
     measured_radius_m: float
+    ramp_speeds_mps: tuple[float, float] | float
+    """Liftoff speeds of the two fine ramps (m/s) that were extrapolated."""
+    ramp_rates_mps3: tuple[float, float] | float
+    """Their ramp rates (m/s^3)."""
     roll_rad: float
     """Cargo-box roll relative to gravity at liftoff (REP 103, rad)."""
     axis_roll_rad: float
@@ -72,6 +81,11 @@ def _schedule(a1: float, rise_s: float, hold_s: float, rate: float, a_max: float
     return accel, duration
 
 
+def _a_radius(radius_m: float, length_m: float, a_height_m: float, bank_rad: float) -> float:
+    """Horizontal radius of A's circle for P on ``radius_m`` in the zero-slip pose (m)."""
+    return math.hypot(radius_m - a_height_m * math.sin(bank_rad), length_m)
+
+
 def _run_circle(
     trailer: Trailer,
     radius_m: float,
@@ -86,7 +100,7 @@ def _run_circle(
     L = trailer.kingpin_to_roll_centre_m
     h_a = trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
     b = cfg.bank_rad
-    r_a = math.hypot(radius_m - h_a * math.sin(b), L)
+    r_a = _a_radius(radius_m, L, h_a, b)
     accel, duration = _schedule(a1, rise_s, hold_s, rate, a_max)
 
     def speed(t: np.ndarray) -> np.ndarray:
@@ -134,41 +148,56 @@ def quasi_static_liftoff_speed(
     side = _direction_sign(direction)
     cfg = PlantConfig() if plant_config is None else plant_config
     nan = math.nan
+    L = trailer.kingpin_to_roll_centre_m
+    h_a = trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
+    centre = np.array([0.0, side * _a_radius(radius_m, L, h_a, cfg.bank_rad)])
+
+    def failed(run: PlantResult) -> QuasiStaticResult:
+        status = (
+            PlantStatus.DIVERGED if run.status == PlantStatus.DIVERGED else (PlantStatus.NO_LIFTOFF)
+        )
+        return QuasiStaticResult(radius_m, side, nan, nan, nan, nan, nan, nan, nan, 0, status, run)
+
     coarse = _run_circle(trailer, radius_m, side, cfg, 1.0, 4.0, 1.0, 0.3, max_lateral_accel_mps2)
     if coarse.liftoff_time_s is None:
-        status = (
-            PlantStatus.DIVERGED
-            if coarse.status == PlantStatus.DIVERGED
-            else (PlantStatus.NO_LIFTOFF)
-        )
-        return QuasiStaticResult(radius_m, side, nan, nan, nan, nan, nan, 0, status, coarse)
-    a_c = _at(coarse, coarse.liftoff_time_s, coarse.lateral_accel_mps2) * side
-    a1 = 0.94 * a_c
-    fine = _run_circle(
-        trailer,
-        radius_m,
-        side,
-        cfg,
-        a1,
-        8.0,
-        4.0,
-        ramp_rate_mps3,
-        min(1.1 * a_c, max_lateral_accel_mps2),
+        return failed(coarse)
+    v_c, r_c = _liftoff_point(coarse, centre)
+    a_c = v_c * v_c / r_c
+    a_top = min(1.1 * a_c, max_lateral_accel_mps2)
+    rate = ramp_rate_mps3
+    fine1 = _run_circle(trailer, radius_m, side, cfg, 0.90 * a_c, 8.0, 4.0, rate, a_top)
+    if fine1.liftoff_time_s is None:
+        return failed(fine1)
+    v1, r1 = _liftoff_point(fine1, centre)
+    fine2 = _run_circle(
+        trailer, radius_m, side, cfg, 0.97 * v1 * v1 / r1, 8.0, 4.0, rate / 2, a_top
     )
-    t = fine.liftoff_time_s
+    t = fine2.liftoff_time_s
     if t is None:
-        return QuasiStaticResult(radius_m, side, nan, nan, nan, nan, nan, 0, fine.status, fine)
-    v = _at(fine, t, np.hypot(fine.speed_mps, fine.lateral_speed_mps))
-    r = _at(fine, t, fine.yaw_rate_rps)
+        return failed(fine2)
+    v2, r2 = _liftoff_point(fine2, centre)
+    # Lag ~ rate: Richardson extrapolation of (v, R) to a zero ramp rate.
+    v0, r0 = 2.0 * v2 - v1, 2.0 * r2 - r1
     return QuasiStaticResult(
         radius_m=radius_m,
         direction=side,
-        speed_mps=v,
-        lateral_accel_mps2=abs(v * r),
-        measured_radius_m=abs(v / r),
-        roll_rad=_at(fine, t, fine.roll_rad),
-        axis_roll_rad=_at(fine, t, fine.axis_roll_rad),
-        liftoff_side=fine.liftoff_side,
+        speed_mps=v0,
+        lateral_accel_mps2=v0 * v0 / r0,
+        measured_radius_m=r0,
+        ramp_speeds_mps=(v1, v2),
+        ramp_rates_mps3=(rate, rate / 2),
+        roll_rad=_at(fine2, t, fine2.roll_rad),
+        axis_roll_rad=_at(fine2, t, fine2.axis_roll_rad),
+        liftoff_side=fine2.liftoff_side,
         status=PlantStatus.LIFTOFF,
-        fine_run=fine,
+        fine_run=fine2,
     )
+
+
+def _liftoff_point(run: PlantResult, centre: np.ndarray) -> tuple[float, float]:
+    """P's horizontal speed and distance from the circle's centre at liftoff (m/s, m)."""
+    t = run.liftoff_time_s
+    assert t is not None
+    v = _at(run, t, np.hypot(run.speed_mps, run.lateral_speed_mps))
+    pxy = run.roll_centre_xyz_m[:, :2] - centre
+    return v, _at(run, t, np.hypot(pxy[:, 0], pxy[:, 1]))

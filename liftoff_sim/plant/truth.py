@@ -35,19 +35,23 @@ def wheel_normal_loads(
 ) -> tuple[float, float]:
     """Sum of contact normal forces on the left and right tyre geoms (N).
 
-    Uses ``mj_contactForce`` (force in the contact frame, first component = normal).
+    The tyre contacts are frictionless (``condim=1``): the normal force is the contact's
+    constraint force ``efc_force[efc_address]``, the first component of ``mj_contactForce``.
     """
+    del model
     left = right = 0.0
-    force = np.zeros(6)
-    for i in range(data.ncon):
-        con = data.contact[i]
-        g = (con.geom1, con.geom2)
-        if left_geom in g or right_geom in g:
-            mujoco.mj_contactForce(model, data, i, force)
-            if left_geom in g:
-                left += force[0]
-            else:
-                right += force[0]
+    ncon = data.ncon
+    if ncon == 0:
+        return left, right
+    con = data.contact
+    efc_force = data.efc_force
+    for (g1, g2), adr in zip(con.geom.tolist(), con.efc_address.tolist(), strict=True):
+        if adr < 0:
+            continue  # contact not in the constraint set (beyond its margin)
+        if left_geom in (g1, g2):
+            left += float(efc_force[adr])
+        elif right_geom in (g1, g2):
+            right += float(efc_force[adr])
     return left, right
 
 
@@ -88,6 +92,8 @@ class PlantResult:
         Time (s), 0 at the end of the settling phase.
     tractor_x_m, tractor_y_m, tractor_yaw_rad
         Fifth wheel A's position and the path heading (the prescribed tractor).
+    roll_centre_xyz_m
+        ``(N, 3)`` position of the undercarriage's roll centre P (m), for off-tracking.
     distance_m
         A's distance travelled along the path (m).
     curvature_per_m
@@ -128,6 +134,7 @@ class PlantResult:
     tractor_x_m: np.ndarray
     tractor_y_m: np.ndarray
     tractor_yaw_rad: np.ndarray
+    roll_centre_xyz_m: np.ndarray
     distance_m: np.ndarray
     curvature_per_m: np.ndarray
     speed_mps: np.ndarray
