@@ -121,6 +121,12 @@ class Plant:
         s_acc = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel"))
         s_gyr = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_gyro"))
         self.acc_adr = int(m.sensor_adr[s_acc])
+        tr = trailer
+        self.imu_position_m: tuple[float, float, float] = (
+            (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
+            if config.imu_position_m is None
+            else config.imu_position_m
+        )
         d = self.data
         self.qpos, self.qvel, self.qfrc = d.qpos, d.qvel, d.qfrc_applied
         self.tyres = TyreForces(
@@ -206,6 +212,8 @@ class Plant:
         stop_at = math.inf
         diverged = False
         n = path.t.size
+        xs, ys, vxs, vys = path.x.tolist(), path.y.tolist(), path.vx.tolist(), path.vy.tolist()
+        axs, ays = path.ax.tolist(), path.ay.tolist()
         for i in range(n):
             if i % stride == 0:
                 mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, self.b_under, vel, 1)
@@ -247,9 +255,8 @@ class Plant:
                     break
             if i == n - 1:
                 break
-            self.drive_force(
-                path.x[i + 1], path.y[i + 1], path.vx[i + 1], path.vy[i + 1], path.ax[i], path.ay[i]
-            )
+            # Reference at this step's time: PD on the state error, feedforward acceleration.
+            self.drive_force(xs[i], ys[i], vxs[i], vys[i], axs[i], ays[i])
             mujoco.mj_step(m, d)
         out = {k: np.asarray(v, float) for k, v in rec.items()}
         return out, diverged
@@ -373,4 +380,5 @@ def finish(plant: Plant, path: PathArrays, static: tuple[float, float]) -> Plant
         liftoff_side=side,
         min_load_fraction=frac,
         status=status,
+        imu_position_m=plant.imu_position_m,
     )

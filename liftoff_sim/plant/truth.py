@@ -128,6 +128,8 @@ class PlantResult:
         Minimum over the run of each side's load over its static load (-); <= 0 at liftoff.
     status
         :class:`PlantStatus`.
+    imu_position_m
+        The IMU point relative to A in the box frame (m).
     """
 
     t_s: np.ndarray
@@ -153,6 +155,7 @@ class PlantResult:
     liftoff_side: int
     min_load_fraction: float
     status: PlantStatus
+    imu_position_m: tuple[float, float, float]
 
     @property
     def inner_wheel_load_n(self) -> np.ndarray:
