@@ -42,9 +42,15 @@ the contact in series with it is made stiff with ``solref = (contact_timeconst_s
 stiffness equals the tyre's within 0.3 %.  With ``tyre_vertical_stiffness_n_per_m=None``
 there is no slide joint: the tyres are the stiff contact alone.
 
-Road: a plane ``z = 0``; or, for a banked constant-radius turn, a ring of thin boxes whose
-top faces are the tangent planes of the cone ``z = (r - R) tan(bank)`` around the curve's
-centre (segments short enough that the facets deviate < 0.1 mm from the cone).
+Road: a plane ``z = 0``; or, for a banked constant-radius turn, the cone
+``z = (r - R) tan(bank)`` around the curve's centre (rising outward: bank toward the centre),
+represented by its tangent plane along the radial line through P, a mocap plane that
+:mod:`.run` moves with P every step (:func:`cone_tangent_plane`).  The wheels sit within
+~1e-3 rad of that line, so the plane deviates from the cone by < 1e-6 m under them; the
+road is static physically (the tyre forces use the wheels' own velocities).  A ring of
+static box facets was tried first and rejected: at each seam a wheel touched two boxes at
+the same penetration, the two soft contacts doubled the force and the wheel bounced (loads
+dropped to 0 for a few ms at every seam).
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from liftoff_model import Trailer
@@ -73,7 +80,6 @@ class BankRing:
     centre_xy: tuple[float, float]
     radius_m: float
     bank_rad: float
-    half_width_m: float = 8.0
 
 
 def _f(v: float) -> str:
@@ -118,29 +124,21 @@ def _full_inertia(i: np.ndarray) -> str:
     return _vec((i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]))
 
 
-def _ring_geoms(ring: BankRing, config: PlantConfig) -> list[str]:
-    tb = math.tan(ring.bank_rad)
-    # Facet deviation from the cone r (1 - cos dtheta) tan b <= 1e-4 m.
-    dtheta = math.sqrt(2e-4 / (ring.radius_m * abs(tb))) if tb else 2.0 / ring.radius_m
-    n_seg = max(16, math.ceil(2 * math.pi / dtheta))
-    dth = 2 * math.pi / n_seg
-    half_len = 0.5 * ring.radius_m * dth * 1.02
-    cx, cy = ring.centre_xy
-    thick = 0.5
-    geoms = []
-    for i in range(n_seg):
-        th = i * dth
-        e_r = np.array([math.cos(th), math.sin(th), 0.0])
-        e_t = np.array([-math.sin(th), math.cos(th), 0.0])
-        nrm = -math.sin(ring.bank_rad) * e_r + np.array([0.0, 0.0, math.cos(ring.bank_rad)])
-        y_ax = np.cross(nrm, e_t)
-        centre = np.array([cx, cy, 0.0]) + ring.radius_m * e_r - 0.5 * thick * nrm
-        geoms.append(
-            f'<geom name="road{i}" class="road" type="box" '
-            f'size="{_f(half_len)} {_f(ring.half_width_m)} {_f(0.5 * thick)}" '
-            f'pos="{_vec(centre)}" xyaxes="{_vec(e_t)} {_vec(y_ax)}"/>'
-        )
-    return geoms
+def cone_tangent_plane(ring: BankRing, theta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Position and quaternion (w, x, y, z) of the cone's tangent plane at angle ``theta``.
+
+    The cone ``z = (r - R) tan(bank)`` around ``ring.centre_xy``; the plane touches it along
+    the radial line at ``theta`` (its local z is the surface normal, tilted toward the centre).
+    """
+    b = ring.bank_rad
+    e_r = np.array([math.cos(theta), math.sin(theta), 0.0])
+    e_t = np.array([-math.sin(theta), math.cos(theta), 0.0])
+    nrm = -math.sin(b) * e_r + np.array([0.0, 0.0, math.cos(b)])
+    mat = np.column_stack([e_t, np.cross(nrm, e_t), nrm])
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, mat.reshape(-1))
+    pos = np.array([ring.centre_xy[0], ring.centre_xy[1], 0.0]) + ring.radius_m * e_r
+    return pos, quat
 
 
 def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = None) -> str:
@@ -214,9 +212,10 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = No
         else config.imu_position_m
     )
     road = (
-        ['<geom name="road" class="road" type="plane" size="0 0 1"/>']
+        '<geom name="road" class="road" type="plane" size="0 0 1"/>'
         if ring is None
-        else _ring_geoms(ring, config)
+        else '<body name="road" mocap="true"><geom name="road" class="road" type="plane" '
+        'size="0 0 1"/></body>'
     )
     r_ac0 = (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
     return f"""<mujoco model="tractor-semitrailer {tr.name}">
@@ -237,7 +236,7 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = No
     </default>
   </default>
   <worldbody>
-    {"".join(road)}
+    {road}
     <body name="tractor" pos="0 0 0">
       <joint name="tractor_x" type="slide" axis="1 0 0" armature="{_f(TRACTOR_ARMATURE_KG)}"/>
       <joint name="tractor_y" type="slide" axis="0 1 0" armature="{_f(TRACTOR_ARMATURE_KG)}"/>

@@ -17,7 +17,12 @@ import numpy as np
 
 from liftoff_model import Trailer
 
-from .build import TRACTOR_ARMATURE_KG, BankRing, build_mjcf, static_rear_side_load_n
+from .build import (
+    TRACTOR_ARMATURE_KG,
+    BankRing,
+    build_mjcf,
+    static_rear_side_load_n,
+)
 from .config import DriveInput, PlantConfig
 from .truth import PlantResult, PlantStatus, liftoff_summary, wheel_normal_loads
 from .tyre import TyreForces
@@ -112,6 +117,8 @@ class Plant:
             else []
         )
         self.b_tractor = body("tractor")
+        self.ring = ring
+        self.mocap_id = int(m.body_mocapid[body("road")]) if ring is not None else -1
         self.b_box = body("box")
         self.b_under = body("undercarriage")
         self.b_wheels = [body("wheel_left"), body("wheel_right")]
@@ -159,6 +166,8 @@ class Plant:
             for qa in self.tyre_q:
                 d.qpos[qa] = defl
         mujoco.mj_forward(m, d)
+        self.move_road()
+        mujoco.mj_forward(m, d)
 
     def set_rigid_velocity(self, vx: float, vy: float, yaw_rate: float) -> None:
         """Give the whole vehicle A's velocity and a yaw rate (rigid motion, wheels rolling)."""
@@ -184,11 +193,32 @@ class Plant:
             ayr + KV_PER_S * (vyr - qvel[j + 1]) + KP_PER_S2 * (yr - qpos[i + 1])
         )
 
+    def move_road(self) -> None:
+        """Banked ring: put the road plane tangent to the cone at P's angle."""
+        ring = self.ring
+        if ring is None:
+            return
+        px, py, _ = self.data.xpos[self.b_under].tolist()
+        cx, cy = ring.centre_xy
+        theta = math.atan2(py - cy, px - cx)
+        # Same pose as cone_tangent_plane(ring, theta): q_z(theta + pi/2) * q_x(-bank).
+        half = 0.5 * (theta + 0.5 * math.pi)
+        cz, sz = math.cos(half), math.sin(half)
+        cb, sb = math.cos(-0.5 * ring.bank_rad), math.sin(-0.5 * ring.bank_rad)
+        r = ring.radius_m
+        self.data.mocap_pos[self.mocap_id] = (
+            cx + r * math.cos(theta),
+            cy + r * math.sin(theta),
+            0.0,
+        )
+        self.data.mocap_quat[self.mocap_id] = (cz * cb, cz * sb, sz * sb, sz * cb)
+
     def hold(self, duration_s: float) -> None:
         """Keep A still for ``duration_s`` (settling)."""
         x, y = float(self.data.qpos[self.qx]), float(self.data.qpos[self.qx + 1])
         for _ in range(round(duration_s / self.config.timestep_s)):
             self.drive_force(x, y, 0.0, 0.0, 0.0, 0.0)
+            self.move_road()
             mujoco.mj_step(self.model, self.data)
 
     def loads(self) -> tuple[float, float]:
@@ -257,6 +287,7 @@ class Plant:
                 break
             # Reference at this step's time: PD on the state error, feedforward acceleration.
             self.drive_force(xs[i], ys[i], vxs[i], vys[i], axs[i], ays[i])
+            self.move_road()
             mujoco.mj_step(m, d)
         out = {k: np.asarray(v, float) for k, v in rec.items()}
         return out, diverged
