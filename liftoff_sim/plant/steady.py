@@ -20,6 +20,7 @@ rate; both ramp speeds are kept in the result.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,7 +69,9 @@ def _direction_sign(direction: str | int) -> int:
     raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
 
 
-def _schedule(a1: float, rise_s: float, hold_s: float, rate: float, a_max: float):
+def _schedule(
+    a1: float, rise_s: float, hold_s: float, rate: float, a_max: float
+) -> tuple[Callable[[np.ndarray], np.ndarray], float]:
     """Lateral acceleration of P against time: cosine rise, hold, linear ramp."""
 
     def accel(t: np.ndarray) -> np.ndarray:
