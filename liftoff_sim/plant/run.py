@@ -352,6 +352,26 @@ def initial_pose(trailer: Trailer, kappa0: float) -> float:
     return -math.copysign(math.asin(min(1.0, L * abs(kappa0))), kappa0)
 
 
+def fifth_wheel_height_m(trailer: Trailer) -> float:
+    """Height of A over the road at rest, ``q + d`` (m)."""
+    return trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
+
+
+def banked_circle(trailer: Trailer, kappa_a: float, bank_rad: float) -> BankRing:
+    """The cone road for A's circle of curvature ``kappa_a`` (A starts at the origin, +x).
+
+    The cone's reference radius is P's zero-slip radius on the bank,
+    ``R_P = sqrt(R_A^2 - L^2) + (q + d) sin(bank)`` (A sits ``(q + d) sin(bank)`` inward
+    of the contact line's midpoint when the trailer leans with the road).
+    """
+    r_a = 1.0 / abs(kappa_a)
+    L = trailer.kingpin_to_roll_centre_m
+    if not r_a > L:
+        raise ValueError("A's circle must be wider than L")
+    r_p = math.sqrt(r_a * r_a - L * L) + fifth_wheel_height_m(trailer) * math.sin(bank_rad)
+    return BankRing((0.0, math.copysign(r_a, kappa_a)), r_p, bank_rad)
+
+
 def simulate_plant(
     trailer: Trailer,
     drive: DriveInput,
@@ -361,19 +381,37 @@ def simulate_plant(
 
     A starts at the origin heading +x; the trailer starts at rest in the zero-slip pose of
     the path's initial curvature, settles for ``drive.settle_s``, then (if the initial speed
-    is > 0) gets the rigid-body velocity of the initial motion at ``t = 0``.  The road is
-    level (``config.bank_rad`` is used only by the constant-radius runs of
-    :func:`~liftoff_sim.plant.steady.quasi_static_liftoff_speed`).
+    is > 0) gets the rigid-body velocity of the initial motion at ``t = 0`` (exact for a
+    straight start; on a curve the roll then settles from upright).
+
+    The road is level, or, with ``config.bank_rad != 0``, the cone banked toward the centre
+    of A's circle: that needs a path of constant nonzero curvature (general roads with
+    varying bank are not modelled).
+
+    Raises
+    ------
+    ValueError
+        A bank on a path whose curvature is not constant, or A's circle tighter than L.
     """
     cfg = PlantConfig() if config is None else config
-    plant = Plant(trailer, cfg)
     path = path_arrays(drive, cfg.timestep_s)
-    yaw0 = initial_pose(trailer, float(path.kappa[0]))
+    kappa0 = float(path.kappa[0])
+    ring = None
+    if cfg.bank_rad != 0.0:
+        if kappa0 == 0.0 or not np.allclose(path.kappa, kappa0, rtol=1e-12, atol=0.0):
+            raise ValueError("a bank needs a path of constant nonzero curvature")
+        ring = banked_circle(trailer, kappa0, cfg.bank_rad)
+    plant = Plant(trailer, cfg, ring)
+    side = 1.0 if kappa0 >= 0 else -1.0
     plant.place(
-        0.0, 0.0, trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m, yaw0, 0.0
+        0.0,
+        0.0,
+        fifth_wheel_height_m(trailer) * math.cos(cfg.bank_rad),
+        initial_pose(trailer, kappa0),
+        -side * cfg.bank_rad,
     )
     plant.hold(drive.settle_s)
-    plant.set_rigid_velocity(float(path.vx[0]), float(path.vy[0]), float(path.v[0] * path.kappa[0]))
+    plant.set_rigid_velocity(float(path.vx[0]), float(path.vy[0]), float(path.v[0] * kappa0))
     return finish(plant, path, static_wheel_loads(trailer, cfg))
 
 

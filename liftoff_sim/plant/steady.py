@@ -27,9 +27,8 @@ import numpy as np
 
 from liftoff_model import Trailer
 
-from .build import BankRing
 from .config import DriveInput, PlantConfig
-from .run import Plant, finish, path_arrays, static_wheel_loads
+from .run import fifth_wheel_height_m, simulate_plant
 from .truth import PlantResult, PlantStatus
 
 
@@ -84,11 +83,6 @@ def _schedule(
     return accel, duration
 
 
-def _a_radius(radius_m: float, length_m: float, a_height_m: float, bank_rad: float) -> float:
-    """Horizontal radius of A's circle for P on ``radius_m`` in the zero-slip pose (m)."""
-    return math.hypot(radius_m - a_height_m * math.sin(bank_rad), length_m)
-
-
 def _run_circle(
     trailer: Trailer,
     radius_m: float,
@@ -100,10 +94,8 @@ def _run_circle(
     rate: float,
     a_max: float,
 ) -> PlantResult:
-    L = trailer.kingpin_to_roll_centre_m
-    h_a = trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
-    b = cfg.bank_rad
-    r_a = _a_radius(radius_m, L, h_a, b)
+    """One ramp on the circle that puts P (zero-slip) on ``radius_m``."""
+    r_a = _a_radius(trailer, radius_m, cfg.bank_rad)
     accel, duration = _schedule(a1, rise_s, hold_s, rate, a_max)
 
     def speed(t: np.ndarray) -> np.ndarray:
@@ -112,14 +104,16 @@ def _run_circle(
     def kappa(s: np.ndarray) -> np.ndarray:
         return np.full(np.shape(s), side / r_a)
 
-    drive = DriveInput(kappa, speed, duration, settle_s=1.5)
-    ring = BankRing((0.0, side * r_a), radius_m, b) if b != 0.0 else None
-    plant = Plant(trailer, cfg, ring)
-    path = path_arrays(drive, cfg.timestep_s)
-    yaw0 = -side * math.asin(L / r_a)
-    plant.place(0.0, 0.0, h_a * math.cos(b), yaw0, -side * b)
-    plant.hold(drive.settle_s)
-    return finish(plant, path, static_wheel_loads(trailer, cfg))
+    return simulate_plant(trailer, DriveInput(kappa, speed, duration, settle_s=1.5), cfg)
+
+
+def _a_radius(trailer: Trailer, radius_m: float, bank_rad: float) -> float:
+    """Horizontal radius of A's circle for P on ``radius_m`` in the zero-slip pose (m).
+
+    Inverse of :func:`~liftoff_sim.plant.run.banked_circle`.
+    """
+    h_a = fifth_wheel_height_m(trailer)
+    return math.hypot(radius_m - h_a * math.sin(bank_rad), trailer.kingpin_to_roll_centre_m)
 
 
 def _at(res: PlantResult, t: float, arr: np.ndarray) -> float:
@@ -151,9 +145,7 @@ def quasi_static_liftoff_speed(
     side = _direction_sign(direction)
     cfg = PlantConfig() if plant_config is None else plant_config
     nan = math.nan
-    L = trailer.kingpin_to_roll_centre_m
-    h_a = trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
-    centre = np.array([0.0, side * _a_radius(radius_m, L, h_a, cfg.bank_rad)])
+    centre = np.array([0.0, side * _a_radius(trailer, radius_m, cfg.bank_rad)])
 
     def failed(run: PlantResult) -> QuasiStaticResult:
         status = (
