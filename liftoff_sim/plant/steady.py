@@ -3,18 +3,20 @@
 The tractor drives A on a circle chosen so that the undercarriage's roll centre P runs, in
 the zero-slip pose, on the requested radius ``R`` (the thesis's path radius of the
 undercarriage): ``R_A = sqrt((R - h_A sin b)^2 + L^2)`` with ``h_A = q + d`` (``b`` = bank).
-The tyres then choose P's actual path (slip, off-tracking); the reported radius is the
-measured ``v / yaw rate`` of P at liftoff.
+The tyres then choose P's actual path (slip, off-tracking); the reported radius is P's
+measured distance from the circle's centre at liftoff (``v / yaw rate`` is biased while the
+slip angle still grows during a ramp), the speed P's horizontal speed.
 
 The lateral acceleration of P is ramped: a cosine rise to ``a1``, a hold, then a slow linear
 ramp until a wheel side lifts off.  A coarse pass (0.3 m/s^3 from 1 m/s^2) finds the
-neighbourhood; two fine passes start at 90 % and 97 % of it and ramp at ``ramp_rate_mps3``
-and half that.  A ramp's liftoff lags the steady one in proportion to the rate: the roll
-mode's lag is ``2 zeta / omega_n`` (0.15 s, loaded preset), but the trailer's yaw (swing)
-mode behind the fifth wheel, which must build up the axle's slip angle, lags ~1 s at
-60 m/s (R = 1000 m: +2 % in liftoff lateral acceleration at 0.05 m/s^3, measured).  The
-reported speed is therefore the Richardson extrapolation ``2 v(r/2) - v(r)`` to a zero
-rate; both ramp speeds are kept in the result.
+neighbourhood; two fine passes start at 90 % of it and 95 % of the first's result and ramp
+at ``ramp_rate_mps3`` and half that (a pass that lifts off before its ramp begins, in the
+rise's transient, is rerun from 10 % lower).  A ramp's liftoff lags the steady one in
+proportion to the rate: the roll mode's lag is ``2 zeta / omega_n`` (0.15 s, loaded
+preset), but the trailer's yaw (swing) mode behind the fifth wheel, which must build up the
+axle's slip angle, lags ~1 s at 60 m/s (R = 1000 m: +2 % in liftoff lateral acceleration at
+0.05 m/s^3, measured).  The reported speed is therefore the Richardson extrapolation
+``2 v(r/2) - v(r)`` to a zero rate; both ramp speeds are kept in the result.
 """
 
 from __future__ import annotations
@@ -58,6 +60,11 @@ class QuasiStaticResult:
     liftoff_side: int
     status: PlantStatus
     fine_run: PlantResult | None
+
+
+#: Cosine rise and hold before a fine ramp (s).
+_RISE_S = 8.0
+_HOLD_S = 4.0
 
 
 def _direction_sign(direction: str | int) -> int:
@@ -160,13 +167,22 @@ def quasi_static_liftoff_speed(
     a_c = v_c * v_c / r_c
     a_top = min(1.1 * a_c, max_lateral_accel_mps2)
     rate = ramp_rate_mps3
-    fine1 = _run_circle(trailer, radius_m, side, cfg, 0.90 * a_c, 8.0, 4.0, rate, a_top)
+
+    def ramp(a_start: float, rate: float) -> PlantResult:
+        # A liftoff before the ramp starts (rise/hold transient) is retried lower.
+        for _ in range(3):
+            run = _run_circle(trailer, radius_m, side, cfg, a_start, _RISE_S, _HOLD_S, rate, a_top)
+            t = run.liftoff_time_s
+            if t is None or t >= _RISE_S + _HOLD_S:
+                return run
+            a_start *= 0.9
+        return run
+
+    fine1 = ramp(0.90 * a_c, rate)
     if fine1.liftoff_time_s is None:
         return failed(fine1)
     v1, r1 = _liftoff_point(fine1, centre)
-    fine2 = _run_circle(
-        trailer, radius_m, side, cfg, 0.97 * v1 * v1 / r1, 8.0, 4.0, rate / 2, a_top
-    )
+    fine2 = ramp(0.95 * v1 * v1 / r1, rate / 2)
     t = fine2.liftoff_time_s
     if t is None:
         return failed(fine2)
