@@ -140,11 +140,19 @@ class DriveInput:
         speed_mps: np.ndarray,
         settle_s: float = 1.0,
     ) -> DriveInput:
-        """Piecewise-linear curvature of distance and speed of time from sampled arrays."""
+        """Piecewise-linear curvature of distance and speed of time from sampled arrays.
+
+        ``time_s`` must start at 0 and increase; the drive lasts until its last sample.
+        Beyond the samples the end values are held.
+        """
         s_k = np.asarray(distance_m, float)
         k_k = np.asarray(curvature_per_m, float)
         t_v = np.asarray(time_s, float)
         v_v = np.asarray(speed_mps, float)
+        if t_v.size < 2 or t_v[0] != 0.0 or np.any(np.diff(t_v) <= 0):
+            raise ValueError("time_s must start at 0 and increase")
+        if s_k.size < 1 or np.any(np.diff(s_k) <= 0):
+            raise ValueError("distance_m must increase")
 
         def kappa(s: np.ndarray) -> np.ndarray:
             return np.interp(s, s_k, k_k)
@@ -152,6 +160,4 @@ class DriveInput:
         def speed(t: np.ndarray) -> np.ndarray:
             return np.interp(t, t_v, v_v)
 
-        return cls(
-            kappa, speed, float(t_v[-1] - t_v[0]) if t_v[0] == 0 else float(t_v[-1]), settle_s
-        )
+        return cls(kappa, speed, float(t_v[-1]), settle_s)
