@@ -10,6 +10,31 @@ evaluated at the radius the plant's roll centre P actually ran on.  Two tables:
 * stiff tyres (``tyre_vertical_stiffness_n_per_m=None``): the plant should agree within 1 %;
 * realistic tyres, 0.9 MN/m per tyre x 4 per side: the error is the rigid model's cost of
   the idealisation (tyre compliance lowers the threshold).
+
+Measured (2026-12-17, mujoco 4.0.0, 1 ms step; left and right identical to the digits shown,
+the trailers being mirror-symmetric; ~7 min on one shared core)::
+
+    preset             R (m)  R_P (m)  model (m/s)  plant (m/s)  error %   (stiff tyres)
+    thesis-loaded        100   100.64      19.2908      19.2833   -0.039
+    thesis-loaded        300   300.63      33.3214      33.3568   +0.106
+    thesis-loaded       1000  1000.63      60.7904      60.8730   +0.136
+    thesis-unloaded      100   101.03      23.2166      23.2402   +0.102
+    thesis-unloaded      300   301.02      40.0471      40.1351   +0.220
+    thesis-unloaded     1000  1001.02      73.0252      73.2009   +0.241
+    thesis-hung-cargo    100   100.88      21.9761      21.9864   +0.047
+    thesis-hung-cargo    300   300.87      37.9329      37.9997   +0.176
+    thesis-hung-cargo   1000  1000.87      69.1862      69.3269   +0.203
+
+    realistic tyres (3.6 MN/m per side): cost of the rigid idealisation
+    thesis-loaded        100 / 300 / 1000 m:  -2.74 / -2.59 / -2.56 %
+    thesis-unloaded      100 / 300 / 1000 m:  -0.34 / -0.22 / -0.20 %
+    thesis-hung-cargo    100 / 300 / 1000 m:  -0.48 / -0.35 / -0.32 %
+
+Sensitivity (loaded, R = 100 m, stiff): step 0.5 or 2 ms, contact time constant 2 ms, roll
+damping ratio 0.15, friction 1.0 all within 0.01 % of the above; the tyre cornering
+coefficient moves it by +0.24 % (4 /rad) and -0.13 % (16 /rad): the axle's slip angle sets
+where P runs relative to the trailer's axis, the one geometric difference from the thesis,
+which puts A and P on one circle.
 """
 
 from __future__ import annotations
