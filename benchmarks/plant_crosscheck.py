@@ -2,10 +2,11 @@
 
 Run: ``.venv/bin/python -m benchmarks.plant_crosscheck [--quick]``
 
-For each preset (loaded, unloaded, hung cargo), radius (100, 300, 1000 m) and direction,
-the plant ramps the speed very slowly on a circle (:func:`quasi_static_liftoff_speed`) and
-the model (:func:`liftoff_model.liftoff`, eqs. (3.19)-(3.20) / (5.15)-(5.17) [Li2001]) is
-evaluated at the radius the plant's roll centre P actually ran on.  Two tables:
+For each preset (loaded, unloaded, hung cargo; and the loaded box offset 0.1 m laterally),
+radius (100, 300, 1000 m) and direction, the plant ramps the speed very slowly on a
+circle (:func:`quasi_static_liftoff_speed`) and the model (:func:`liftoff_model.liftoff`,
+eqs. (3.19)-(3.20) / (5.15)-(5.17) [Li2001]) is evaluated at the radius the plant's roll
+centre P actually ran on.  Two tables:
 
 * stiff tyres (``tyre_vertical_stiffness_n_per_m=None``): the plant should agree within 1 %;
 * realistic tyres, 0.9 MN/m per tyre x 4 per side: the error is the rigid model's cost of
@@ -24,6 +25,8 @@ the trailers being mirror-symmetric; ~7 min on one shared core)::
     thesis-hung-cargo    100   100.88      21.9761      21.9864   +0.047
     thesis-hung-cargo    300   300.87      37.9329      37.9997   +0.176
     thesis-hung-cargo   1000  1000.87      69.1862      69.3269   +0.203
+    loaded t=+0.1m  left 200   200.79      29.8686      29.9049   +0.122  (one-off run)
+    loaded t=+0.1m right 200   200.49      24.2688      24.2782   +0.039  (one-off run)
 
     realistic tyres (3.6 MN/m per side): cost of the rigid idealisation
     thesis-loaded        100 / 300 / 1000 m:  -2.74 / -2.59 / -2.56 %
@@ -40,6 +43,7 @@ which puts A and P on one circle.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import liftoff_model as lm
@@ -50,6 +54,13 @@ RADII_M = (100.0, 300.0, 1000.0)
 DIRECTIONS = ("left", "right")
 
 
+def _trailers() -> list[lm.Trailer]:
+    """The presets, plus the loaded box offset 0.1 m to the left (thesis ``t``)."""
+    out = [lm.load_trailer(name) for name in PRESETS]
+    offset = dataclasses.replace(out[0], cg_lat_m=0.1, name="loaded t=+0.1m")
+    return [*out, offset]
+
+
 def _table(config: PlantConfig, label: str, radii: tuple[float, ...]) -> float:
     print(f"\n{label}")
     print(
@@ -57,8 +68,8 @@ def _table(config: PlantConfig, label: str, radii: tuple[float, ...]) -> float:
         f"{'plant (m/s)':>12} {'error %':>8} {'wall s':>7}"
     )
     worst = 0.0
-    for name in PRESETS:
-        trailer = lm.load_trailer(name)
+    for trailer in _trailers():
+        name = trailer.name
         for radius in radii:
             for direction in DIRECTIONS:
                 t0 = time.perf_counter()
