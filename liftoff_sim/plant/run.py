@@ -19,6 +19,7 @@ from liftoff_model import Trailer
 
 from .build import (
     TRACTOR_ARMATURE_KG,
+    WHEEL_MASS_KG,
     BankRing,
     build_mjcf,
     static_rear_side_load_n,
@@ -128,6 +129,7 @@ class Plant:
         s_acc = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_accel"))
         s_gyr = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "imu_gyro"))
         self.acc_adr = int(m.sensor_adr[s_acc])
+        self.gyr_adr = int(m.sensor_adr[s_gyr])
         tr = trailer
         self.imu_position_m: tuple[float, float, float] = (
             (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
@@ -145,7 +147,6 @@ class Plant:
             config.friction,
             config.cornering_coefficient_per_rad,
         )
-        self.gyr_adr = int(m.sensor_adr[s_gyr])
 
     # -- pose -------------------------------------------------------------------------
     def place(self, x: float, y: float, z: float, yaw: float, roll: float) -> None:
@@ -159,8 +160,6 @@ class Plant:
         d.qpos[self.q_ball : self.q_ball + 4] = q
         k = self.config.tyre_vertical_stiffness_n_per_m
         if k is not None:
-            from .build import WHEEL_MASS_KG
-
             m_w = min(WHEEL_MASS_KG, 0.1 * self.trailer.undercarriage_mass_kg)
             defl = (static_rear_side_load_n(self.trailer) - m_w * self.trailer.gravity_mps2) / k
             for qa in self.tyre_q:
@@ -170,7 +169,7 @@ class Plant:
         mujoco.mj_forward(m, d)
 
     def set_rigid_velocity(self, vx: float, vy: float, yaw_rate: float) -> None:
-        """Give the whole vehicle A's velocity and a yaw rate (rigid motion, wheels rolling)."""
+        """Give the whole vehicle A's velocity and a yaw rate about the vertical (rigid motion)."""
         m, d = self.model, self.data
         d.qvel[:] = 0.0
         d.qvel[self.dx] = vx
@@ -246,6 +245,9 @@ class Plant:
         axs, ays = path.ax.tolist(), path.ay.tolist()
         for i in range(n):
             if i % stride == 0:
+                # Contact forces and sensors of the current state (mj_step left those of
+                # the state one step earlier); changes nothing in the integration.
+                mujoco.mj_forward(m, d)
                 mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, self.b_under, vel, 1)
                 v_fwd = float(vel[3])
                 v_lat = float(vel[4])
@@ -325,13 +327,7 @@ def static_wheel_loads(
 ) -> tuple[float, float]:
     """Per-side wheel loads at rest on a level road (N), averaged over the last 0.5 s."""
     plant = Plant(trailer, config)
-    L, d, q = (
-        trailer.kingpin_to_roll_centre_m,
-        trailer.fifth_wheel_over_roll_centre_m,
-        trailer.roll_centre_height_m,
-    )
-    del L, d
-    plant.place(0.0, 0.0, q + trailer.fifth_wheel_over_roll_centre_m, 0.0, 0.0)
+    plant.place(0.0, 0.0, fifth_wheel_height_m(trailer), 0.0, 0.0)
     plant.hold(settle_s - 0.5)
     samples = []
     for _ in range(round(0.5 / config.timestep_s)):
