@@ -5,7 +5,7 @@ Kinematic tree (all frames REP 103, SI units):
 ``tractor``
     The fifth wheel A, moved in the road plane by two world-axis slide joints with a huge
     armature (1e9 kg); :mod:`.run` applies ``armature * (prescribed acceleration + PD)`` so
-    that A follows the path to micrometres while the trailer's reaction barely disturbs it.
+    that A follows the path within 0.2 mm (measured) whatever the trailer's reaction.
     A has no yaw joint: the ball joint at A transmits no moment, so the tractor's own yaw is
     irrelevant to the trailer and is reported as the path heading.
 ``box``
@@ -30,7 +30,7 @@ Kinematic tree (all frames REP 103, SI units):
     lateral force about equally between two sticking contacts, so the lightly loaded inner
     tyre saturates (``|F| = mu N``) well before liftoff and stick-slips; measured on the
     loaded preset at R = 100 m, the inner load chattered by +-4 kN from ``a_y ~ 3.0 m/s^2``
-    and 50 ms zero-load dips appeared at 0.93 of the model's liftoff ``a_y``.
+    and a 50 ms zero-load dip came at 0.95 of the model's liftoff ``a_y`` (speed -2.5 %).
 ``cargo<i>``
     Each hung cargo of chapter 5: a point mass ``W_E`` at the end of a cord of length ``l``
     from ``S = A + (-b, f, H)``, a ball joint at S with a viscous damping.
