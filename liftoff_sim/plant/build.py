@@ -42,23 +42,14 @@ the contact in series with it is made stiff with ``solref = (contact_timeconst_s
 stiffness equals the tyre's within 0.3 %.  With ``tyre_vertical_stiffness_n_per_m=None``
 there is no slide joint: the tyres are the stiff contact alone.
 
-Road: a plane ``z = 0``; or, for a banked constant-radius turn, the cone
-``z = (r - R) tan(bank)`` around the curve's centre (rising outward: bank toward the centre),
-represented by its tangent plane along the radial line through P, a mocap plane that
-:mod:`.run` moves with P every step (:func:`cone_tangent_plane`).  The wheels sit within
-~1e-3 rad of that line, so the plane deviates from the cone by < 1e-6 m under them; the
-road is static physically (the tyre forces use the wheels' own velocities).  A ring of
-static box facets was tried first and rejected: at each seam a wheel touched two boxes at
-the same penetration, the two soft contacts doubled the force and the wheel bounced (loads
-dropped to 0 for a few ms at every seam).
+Road: the plane ``z = 0``, or for a banked road one mocap plane per wheel that :mod:`.run`
+re-poses every step tangent to the surface under that wheel (:mod:`.road`).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from liftoff_model import Trailer
@@ -69,17 +60,10 @@ from .config import PlantConfig
 TRACTOR_ARMATURE_KG = 1.0e9
 #: Mass of each side's lumped wheel set (kg), taken out of the undercarriage's mass.
 WHEEL_MASS_KG = 40.0
+#: Collision bits: a tyre collides with a road geom whose contype shares its bit.
+_TYRE_BITS = {"left": 2, "right": 4}
 #: Damping ratio of a hung cargo's swing when no cord damping is given (-).
 CORD_DAMPING_RATIO = 0.3
-
-
-@dataclass(frozen=True)
-class BankRing:
-    """A conical road ring: bank toward ``centre_xy`` on the circle of radius ``radius_m``."""
-
-    centre_xy: tuple[float, float]
-    radius_m: float
-    bank_rad: float
 
 
 def _f(v: float) -> str:
@@ -124,25 +108,12 @@ def _full_inertia(i: np.ndarray) -> str:
     return _vec((i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]))
 
 
-def cone_tangent_plane(ring: BankRing, theta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Position and quaternion (w, x, y, z) of the cone's tangent plane at angle ``theta``.
+def build_mjcf(trailer: Trailer, config: PlantConfig, moving_road: bool = False) -> str:
+    """MJCF text of the plant for ``trailer`` (see the module docstring).
 
-    The cone ``z = (r - R) tan(bank)`` around ``ring.centre_xy``; the plane touches it along
-    the radial line at ``theta`` (its local z is the surface normal, tilted toward the centre).
+    ``moving_road``: the road is one mocap plane per wheel, re-posed every step (banked
+    roads, :mod:`.road`), instead of the static plane ``z = 0``.
     """
-    b = ring.bank_rad
-    e_r = np.array([math.cos(theta), math.sin(theta), 0.0])
-    e_t = np.array([-math.sin(theta), math.cos(theta), 0.0])
-    nrm = -math.sin(b) * e_r + np.array([0.0, 0.0, math.cos(b)])
-    mat = np.column_stack([e_t, np.cross(nrm, e_t), nrm])
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, mat.reshape(-1))
-    pos = np.array([ring.centre_xy[0], ring.centre_xy[1], 0.0]) + ring.radius_m * e_r
-    return pos, quat
-
-
-def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = None) -> str:
-    """MJCF text of the plant for ``trailer`` (see the module docstring)."""
     tr = trailer
     L, d, q, p = (
         tr.kingpin_to_roll_centre_m,
@@ -185,7 +156,8 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = No
             f'<body name="wheel_{side_name}" pos="0 {_f(y)} {_f(z0)}">'
             f"{slide}"
             f'<inertial pos="0 0 0" mass="{_f(m_w)}" diaginertia="{_vec((i_w, i_w, i_w))}"/>'
-            f'<geom name="tyre_{side_name}" class="tyre" type="sphere" size="{_f(rw)}"/>'
+            f'<geom name="tyre_{side_name}" class="tyre" type="sphere" size="{_f(rw)}" '
+            f'conaffinity="{_TYRE_BITS[side_name]}"/>'
             "</body>"
         )
 
@@ -211,12 +183,17 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, ring: BankRing | None = No
         if config.imu_position_m is None
         else config.imu_position_m
     )
-    road = (
-        '<geom name="road" class="road" type="plane" size="0 0 1"/>'
-        if ring is None
-        else '<body name="road" mocap="true"><geom name="road" class="road" type="plane" '
-        'size="0 0 1"/></body>'
-    )
+    if moving_road:  # one plane per wheel, each colliding with its own wheel only
+        road = "".join(
+            f'<body name="road_{w}" mocap="true"><geom name="road_{w}" class="road" '
+            f'type="plane" size="0 0 1" contype="{bits}"/></body>'
+            for w, bits in _TYRE_BITS.items()
+        )
+    else:
+        road = (
+            '<geom name="road" class="road" type="plane" size="0 0 1" '
+            f'contype="{_TYRE_BITS["left"] | _TYRE_BITS["right"]}"/>'
+        )
     r_ac0 = (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
     return f"""<mujoco model="tractor-semitrailer {tr.name}">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>

@@ -124,12 +124,18 @@ class DriveInput:
         Time at rest before ``t = 0`` on which contacts and springs settle (not recorded).
         The drive starts with the trailer straight behind the tractor, or, if the path starts
         curved, in the zero-slip steady pose on that curvature.
+    bank_rad
+        Optional road bank (superelevation) as a function of A's distance ``s`` (rad);
+        positive lowers the road's left edge (favourable in a left turn, adverse in a right
+        turn); the road's centreline is A's path.  ``None`` = level (or
+        :attr:`PlantConfig.bank_rad` for a constant-radius turn).
     """
 
     curvature_per_m: Curve
     speed_mps: Curve
     duration_s: float
     settle_s: float = 1.0
+    bank_rad: Curve | None = None
 
     @classmethod
     def from_samples(

@@ -20,11 +20,11 @@ from liftoff_model import Trailer
 from .build import (
     TRACTOR_ARMATURE_KG,
     WHEEL_MASS_KG,
-    BankRing,
     build_mjcf,
     static_rear_side_load_n,
 )
 from .config import DriveInput, PlantConfig
+from .road import BankedPathRoad, ConeRoad, Road
 from .truth import PlantResult, PlantStatus, liftoff_summary, wheel_normal_loads
 from .tyre import TyreForces
 
@@ -94,10 +94,10 @@ def _axis_quat(axis: tuple[float, float, float], angle: float) -> np.ndarray:
 class Plant:
     """A compiled plant with its indices (one MuJoCo model and data)."""
 
-    def __init__(self, trailer: Trailer, config: PlantConfig, ring: BankRing | None = None):
+    def __init__(self, trailer: Trailer, config: PlantConfig, road: Road | None = None):
         self.trailer = trailer
         self.config = config
-        self.model = mujoco.MjModel.from_xml_string(build_mjcf(trailer, config, ring))
+        self.model = mujoco.MjModel.from_xml_string(build_mjcf(trailer, config, road is not None))
         self.data = mujoco.MjData(self.model)
         m = self.model
 
@@ -118,8 +118,12 @@ class Plant:
             else []
         )
         self.b_tractor = body("tractor")
-        self.ring = ring
-        self.mocap_id = int(m.body_mocapid[body("road")]) if ring is not None else -1
+        self.road = road
+        self.mocap_ids = (
+            [int(m.body_mocapid[body(f"road_{w}")]) for w in ("left", "right")]
+            if road is not None
+            else []
+        )
         self.b_box = body("box")
         self.b_under = body("undercarriage")
         self.b_wheels = [body("wheel_left"), body("wheel_right")]
@@ -193,24 +197,25 @@ class Plant:
         )
 
     def move_road(self) -> None:
-        """Banked ring: put the road plane tangent to the cone at P's angle."""
-        ring = self.ring
-        if ring is None:
+        """Banked road: re-pose each wheel's road plane under that wheel (:mod:`.road`).
+
+        Each plane is tangent to the surface along the cross-section through its own wheel,
+        at the *current* positions (``mj_kinematics`` first: ``xpos`` after ``mj_step`` is
+        one step old).  One plane for both wheels (tangent along P's cross-section) was
+        tried first: the wheels then sit ~5e-4 rad off the plane's line (the axle's slip
+        angle), move slightly into/out of the plane, and the stiff contacts' damping turned
+        that into ~1 kN of load transfer (-0.3 to -0.5 % in the banked liftoff speed,
+        dependent on the step).
+        """
+        if self.road is None:
             return
-        px, py, _ = self.data.xpos[self.b_under].tolist()
-        cx, cy = ring.centre_xy
-        theta = math.atan2(py - cy, px - cx)
-        # Same pose as cone_tangent_plane(ring, theta): q_z(theta + pi/2) * q_x(-bank).
-        half = 0.5 * (theta + 0.5 * math.pi)
-        cz, sz = math.cos(half), math.sin(half)
-        cb, sb = math.cos(-0.5 * ring.bank_rad), math.sin(-0.5 * ring.bank_rad)
-        r = ring.radius_m
-        self.data.mocap_pos[self.mocap_id] = (
-            cx + r * math.cos(theta),
-            cy + r * math.sin(theta),
-            0.0,
-        )
-        self.data.mocap_quat[self.mocap_id] = (cz * cb, cz * sb, sz * sb, sz * cb)
+        d = self.data
+        mujoco.mj_kinematics(self.model, d)
+        for side, (b, mid) in enumerate(zip(self.b_wheels, self.mocap_ids, strict=True)):
+            wx, wy, _ = d.xpos[b].tolist()
+            pos, quat = self.road.plane(wx, wy, side)
+            d.mocap_pos[mid] = pos
+            d.mocap_quat[mid] = quat
 
     def hold(self, duration_s: float) -> None:
         """Keep A still for ``duration_s`` (settling)."""
@@ -353,7 +358,7 @@ def fifth_wheel_height_m(trailer: Trailer) -> float:
     return trailer.roll_centre_height_m + trailer.fifth_wheel_over_roll_centre_m
 
 
-def banked_circle(trailer: Trailer, kappa_a: float, bank_rad: float) -> BankRing:
+def banked_circle(trailer: Trailer, kappa_a: float, bank_rad: float) -> ConeRoad:
     """The cone road for A's circle of curvature ``kappa_a`` (A starts at the origin, +x).
 
     The cone's reference radius is P's zero-slip radius on the bank,
@@ -365,7 +370,7 @@ def banked_circle(trailer: Trailer, kappa_a: float, bank_rad: float) -> BankRing
     if not r_a > L:
         raise ValueError("A's circle must be wider than L")
     r_p = math.sqrt(r_a * r_a - L * L) + fifth_wheel_height_m(trailer) * math.sin(bank_rad)
-    return BankRing((0.0, math.copysign(r_a, kappa_a)), r_p, bank_rad)
+    return ConeRoad((0.0, math.copysign(r_a, kappa_a)), r_p, bank_rad)
 
 
 def simulate_plant(
@@ -380,32 +385,39 @@ def simulate_plant(
     is > 0) gets the rigid-body velocity of the initial motion at ``t = 0`` (exact for a
     straight start; on a curve the roll then settles from upright).
 
-    The road is level, or, with ``config.bank_rad != 0``, the cone banked toward the centre
-    of A's circle: that needs a path of constant nonzero curvature (general roads with
-    varying bank are not modelled).
+    The road is level; or banked along the path by ``drive.bank_rad`` (a
+    :class:`~liftoff_sim.plant.road.BankedPathRoad`: centreline = A's path, A kept at
+    ``q + d`` over it, exact ``(q + d) / cos b``: 2 mm higher at b = 0.06); or, with
+    ``config.bank_rad != 0``, the cone banked toward the centre of A's circle (a
+    :class:`~liftoff_sim.plant.road.ConeRoad`, for paths of constant nonzero curvature; A's
+    circle then runs at ``(q + d) cos b`` height, leaning with the road).
 
     Raises
     ------
     ValueError
-        A bank on a path whose curvature is not constant, or A's circle tighter than L.
+        ``config.bank_rad`` on a path whose curvature is not constant, both bank inputs, or
+        A's circle tighter than L.
     """
     cfg = PlantConfig() if config is None else config
     path = path_arrays(drive, cfg.timestep_s)
     kappa0 = float(path.kappa[0])
-    ring = None
+    road: Road | None = None
+    z_a = fifth_wheel_height_m(trailer)
+    roll0 = 0.0
     if cfg.bank_rad != 0.0:
+        if drive.bank_rad is not None:
+            raise ValueError("give the bank either in PlantConfig or in DriveInput, not both")
         if kappa0 == 0.0 or not np.allclose(path.kappa, kappa0, rtol=1e-12, atol=0.0):
-            raise ValueError("a bank needs a path of constant nonzero curvature")
-        ring = banked_circle(trailer, kappa0, cfg.bank_rad)
-    plant = Plant(trailer, cfg, ring)
-    side = 1.0 if kappa0 >= 0 else -1.0
-    plant.place(
-        0.0,
-        0.0,
-        fifth_wheel_height_m(trailer) * math.cos(cfg.bank_rad),
-        initial_pose(trailer, kappa0),
-        -side * cfg.bank_rad,
-    )
+            raise ValueError("config.bank_rad needs a path of constant nonzero curvature")
+        road = banked_circle(trailer, kappa0, cfg.bank_rad)
+        z_a *= math.cos(cfg.bank_rad)
+        roll0 = -math.copysign(cfg.bank_rad, kappa0)
+    elif drive.bank_rad is not None:
+        bank = np.asarray(drive.bank_rad(path.s), float) * np.ones(path.s.shape)
+        road = BankedPathRoad(path.x, path.y, path.heading, bank)
+        roll0 = -float(bank[0])
+    plant = Plant(trailer, cfg, road)
+    plant.place(0.0, 0.0, z_a, initial_pose(trailer, kappa0), roll0)
     plant.hold(drive.settle_s)
     plant.set_rigid_velocity(float(path.vx[0]), float(path.vy[0]), float(path.v[0] * kappa0))
     return finish(plant, path, static_wheel_loads(trailer, cfg))
