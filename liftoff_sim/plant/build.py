@@ -42,8 +42,8 @@ the contact in series with it is made stiff with ``solref = (contact_timeconst_s
 stiffness equals the tyre's within 0.3 %.  With ``tyre_vertical_stiffness_n_per_m=None``
 there is no slide joint: the tyres are the stiff contact alone.
 
-Road: the plane ``z = 0``, or for a banked road one mocap plane per wheel that :mod:`.run`
-re-poses every step tangent to the surface under that wheel (:mod:`.road`).
+Road: the plane ``z = 0``, or for a banked road a mocap plane that :mod:`.run` re-poses
+every step tangent to the surface along the cross-section through P (:mod:`.road`).
 """
 
 from __future__ import annotations
@@ -60,8 +60,6 @@ from .config import PlantConfig
 TRACTOR_ARMATURE_KG = 1.0e9
 #: Mass of each side's lumped wheel set (kg), taken out of the undercarriage's mass.
 WHEEL_MASS_KG = 40.0
-#: Collision bits: a tyre collides with a road geom whose contype shares its bit.
-_TYRE_BITS = {"left": 2, "right": 4}
 #: Damping ratio of a hung cargo's swing when no cord damping is given (-).
 CORD_DAMPING_RATIO = 0.3
 
@@ -111,8 +109,8 @@ def _full_inertia(i: np.ndarray) -> str:
 def build_mjcf(trailer: Trailer, config: PlantConfig, moving_road: bool = False) -> str:
     """MJCF text of the plant for ``trailer`` (see the module docstring).
 
-    ``moving_road``: the road is one mocap plane per wheel, re-posed every step (banked
-    roads, :mod:`.road`), instead of the static plane ``z = 0``.
+    ``moving_road``: the road is a mocap plane re-posed every step (banked roads,
+    :mod:`.road`) instead of the static plane ``z = 0``.
     """
     tr = trailer
     L, d, q, p = (
@@ -156,8 +154,7 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, moving_road: bool = False)
             f'<body name="wheel_{side_name}" pos="0 {_f(y)} {_f(z0)}">'
             f"{slide}"
             f'<inertial pos="0 0 0" mass="{_f(m_w)}" diaginertia="{_vec((i_w, i_w, i_w))}"/>'
-            f'<geom name="tyre_{side_name}" class="tyre" type="sphere" size="{_f(rw)}" '
-            f'conaffinity="{_TYRE_BITS[side_name]}"/>'
+            f'<geom name="tyre_{side_name}" class="tyre" type="sphere" size="{_f(rw)}"/>'
             "</body>"
         )
 
@@ -183,17 +180,12 @@ def build_mjcf(trailer: Trailer, config: PlantConfig, moving_road: bool = False)
         if config.imu_position_m is None
         else config.imu_position_m
     )
-    if moving_road:  # one plane per wheel, each colliding with its own wheel only
-        road = "".join(
-            f'<body name="road_{w}" mocap="true"><geom name="road_{w}" class="road" '
-            f'type="plane" size="0 0 1" contype="{bits}"/></body>'
-            for w, bits in _TYRE_BITS.items()
-        )
-    else:
-        road = (
-            '<geom name="road" class="road" type="plane" size="0 0 1" '
-            f'contype="{_TYRE_BITS["left"] | _TYRE_BITS["right"]}"/>'
-        )
+    road = (
+        '<geom name="road" class="road" type="plane" size="0 0 1"/>'
+        if not moving_road
+        else '<body name="road" mocap="true"><geom name="road" class="road" type="plane" '
+        'size="0 0 1"/></body>'
+    )
     r_ac0 = (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
     return f"""<mujoco model="tractor-semitrailer {tr.name}">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>

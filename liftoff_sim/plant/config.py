@@ -42,6 +42,8 @@ class PlantConfig:
         Superelevation (rad): positive tilts the road down toward the centre of the curve
         (outer edge raised), for :func:`~liftoff_sim.plant.run.quasi_static_liftoff_speed`
         and for constant-curvature drives (the road is a cone around the curve's centre).
+        Banked roads want ``timestep_s = 0.0005`` (at 1 ms the banked liftoff speed is
+        0.3 % low; see :meth:`liftoff_sim.plant.run.Plant.move_road`).
     timestep_s
         MuJoCo time step (s); the record rate must divide into it.
     record_rate_hz
@@ -128,7 +130,7 @@ class DriveInput:
         Optional road bank (superelevation) as a function of A's distance ``s`` (rad);
         positive lowers the road's left edge (favourable in a left turn, adverse in a right
         turn); the road's centreline is A's path.  ``None`` = level (or
-        :attr:`PlantConfig.bank_rad` for a constant-radius turn).
+        :attr:`PlantConfig.bank_rad` for a constant-radius turn).  Use a 0.5 ms step.
     """
 
     curvature_per_m: Curve

@@ -119,11 +119,7 @@ class Plant:
         )
         self.b_tractor = body("tractor")
         self.road = road
-        self.mocap_ids = (
-            [int(m.body_mocapid[body(f"road_{w}")]) for w in ("left", "right")]
-            if road is not None
-            else []
-        )
+        self.mocap_id = int(m.body_mocapid[body("road")]) if road is not None else -1
         self.b_box = body("box")
         self.b_under = body("undercarriage")
         self.b_wheels = [body("wheel_left"), body("wheel_right")]
@@ -197,25 +193,27 @@ class Plant:
         )
 
     def move_road(self) -> None:
-        """Banked road: re-pose each wheel's road plane under that wheel (:mod:`.road`).
+        """Banked road: re-pose the road plane under P (:mod:`.road`).
 
-        Each plane is tangent to the surface along the cross-section through its own wheel,
-        at the *current* positions (``mj_kinematics`` first: ``xpos`` after ``mj_step`` is
-        one step old).  One plane for both wheels (tangent along P's cross-section) was
-        tried first: the wheels then sit ~5e-4 rad off the plane's line (the axle's slip
-        angle), move slightly into/out of the plane, and the stiff contacts' damping turned
-        that into ~1 kN of load transfer (-0.3 to -0.5 % in the banked liftoff speed,
-        dependent on the step).
+        P's position must be the current one (``mj_kinematics`` first: ``xpos`` after
+        ``mj_step`` is one step old): a plane turned by that lag (2e-4 rad at 20 m/s on
+        R = 100 m) lifts one wheel's surface against the other's by ~1e-6 m, which the stiff
+        contacts (~1.6e9 N/m) turned into ~1 kN of load transfer (-0.5 % in the banked
+        liftoff speed).  One plane per wheel, each tangent along its own wheel's
+        cross-section, was tried too and converged more slowly with the step (error ~ dt).
+
+        The plane is re-posed once per step, a first-order discretisation of the surface's
+        curvature along the path: the banked liftoff speed (loaded, R = 100 m, b = 0.06) is
+        20.893 / 20.951 / 20.956 m/s at 1 / 0.5 / 0.25 ms, so banked runs want a 0.5 ms
+        step (level roads are step-independent to 1e-4).
         """
         if self.road is None:
             return
-        d = self.data
-        mujoco.mj_kinematics(self.model, d)
-        for side, (b, mid) in enumerate(zip(self.b_wheels, self.mocap_ids, strict=True)):
-            wx, wy, _ = d.xpos[b].tolist()
-            pos, quat = self.road.plane(wx, wy, side)
-            d.mocap_pos[mid] = pos
-            d.mocap_quat[mid] = quat
+        mujoco.mj_kinematics(self.model, self.data)
+        px, py, _ = self.data.xpos[self.b_under].tolist()
+        pos, quat = self.road.plane(px, py)
+        self.data.mocap_pos[self.mocap_id] = pos
+        self.data.mocap_quat[self.mocap_id] = quat
 
     def hold(self, duration_s: float) -> None:
         """Keep A still for ``duration_s`` (settling)."""

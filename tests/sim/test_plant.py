@@ -92,10 +92,12 @@ def test_positive_bank_raises_liftoff_speed(loaded: lm.Trailer, flat_left) -> No
 
     Source: the rigid single roll plane on a bank b, v^2/(gR) = (S + tan b)/(1 - S tan b)
     (/work/shared/notes/fidelity-references.md, [D]); the plant is not that model, so only
-    2 % agreement is asked (measured -0.3 % at b = 0.06 rad).
+    2 % agreement is asked (measured -0.25 % at b = 0.06 rad).  Banked roads run at 0.5 ms
+    (PlantConfig.bank_rad).
     """
     bank = 0.06
-    res = quasi_static_liftoff_speed(loaded, 100.0, "left", PlantConfig(bank_rad=bank))
+    config = PlantConfig(bank_rad=bank, timestep_s=0.0005)
+    res = quasi_static_liftoff_speed(loaded, 100.0, "left", config)
     assert res.status == PlantStatus.LIFTOFF
     assert res.speed_mps > flat_left.speed_mps * 1.05
     s = flat_left.lateral_accel_mps2 / loaded.gravity_mps2
