@@ -8,9 +8,12 @@ liftoff is *measured* from the contact forces.  ``mujoco`` is imported only here
 tests and benchmarks); nothing here imports rclpy.
 
 Modules: :mod:`.config` (settings, drive input), :mod:`.build` (MJCF), :mod:`.tyre`
-(lateral tyre force), :mod:`.run` (stepping, :func:`simulate_plant`), :mod:`.truth`
-(loads, liftoff detection, :class:`PlantResult`), :mod:`.steady`
-(:func:`quasi_static_liftoff_speed`), :mod:`.sensors` (bag-like sample streams).
+(lateral tyre force), :mod:`.road` (banked road surfaces), :mod:`.run` (stepping,
+:func:`simulate_plant`), :mod:`.truth` (loads, liftoff detection, :class:`PlantResult`),
+:mod:`.steady` (:func:`quasi_static_liftoff_speed`), :mod:`.sensors` (bag-like sample
+streams).  Cross-check against the thesis model: ``benchmarks/plant_crosscheck.py``
+(stiff tyres within 0.25 % for the loaded, unloaded and hung-cargo presets, R = 100-1000 m,
+both directions).
 
 References
 ----------
