@@ -40,12 +40,12 @@ class PlantConfig:
         Tyre cornering stiffness over load (1/rad), see :mod:`liftoff_sim.plant.tyre`.
     bank_rad
         Superelevation (rad): positive tilts the road down toward the centre of the curve
-        (outer edge raised), for :func:`~liftoff_sim.plant.run.quasi_static_liftoff_speed`
+        (outer edge raised), for :func:`~liftoff_sim.plant.steady.quasi_static_liftoff_speed`
         and for constant-curvature drives (the road is a cone around the curve's centre).
         Banked roads want ``timestep_s = 0.0005`` (at 1 ms the banked liftoff speed is
         0.3 % low; see :meth:`liftoff_sim.plant.run.Plant.move_road`).
     timestep_s
-        MuJoCo time step (s); the record rate must divide into it.
+        MuJoCo time step (s); the record period must be a multiple of it.
     record_rate_hz
         Rate of the recorded :class:`~liftoff_sim.plant.truth.PlantResult` arrays (Hz).
     roll_damping_ratio
