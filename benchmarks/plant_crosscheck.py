@@ -12,8 +12,8 @@ centre P actually ran on.  Two tables:
 * realistic tyres, 0.9 MN/m per tyre x 4 per side: the error is the rigid model's cost of
   the idealisation (tyre compliance lowers the threshold).
 
-Measured (2026-12-17, mujoco 4.0.0, 1 ms step; left and right identical to the digits shown,
-the trailers being mirror-symmetric; ~7 min on one shared core)::
+Measured (2026-12-17, mujoco 4.0.0, 1 ms step; left and right identical to the digits shown
+for the mirror-symmetric presets; ~9 min on one shared core)::
 
     preset             R (m)  R_P (m)  model (m/s)  plant (m/s)  error %   (stiff tyres)
     thesis-loaded        100   100.64      19.2908      19.2833   -0.039
@@ -25,13 +25,16 @@ the trailers being mirror-symmetric; ~7 min on one shared core)::
     thesis-hung-cargo    100   100.88      21.9761      21.9864   +0.047
     thesis-hung-cargo    300   300.87      37.9329      37.9997   +0.176
     thesis-hung-cargo   1000  1000.87      69.1862      69.3269   +0.203
-    loaded t=+0.1m  left 200   200.79      29.8686      29.9049   +0.122  (one-off run)
-    loaded t=+0.1m right 200   200.49      24.2688      24.2782   +0.039  (one-off run)
+    loaded t=+0.1m  100 L / R   100.80 / 100.49    21.1789 / 17.1869   +0.018 / -0.090
+    loaded t=+0.1m  300 L / R   300.79 / 300.49    36.5515 / 29.7111   +0.146 / +0.069
+    loaded t=+0.1m 1000 L / R  1000.79 / 1000.49   66.6634 / 54.2191   +0.172 / +0.104
 
     realistic tyres (3.6 MN/m per side): cost of the rigid idealisation
     thesis-loaded        100 / 300 / 1000 m:  -2.74 / -2.59 / -2.56 %
     thesis-unloaded      100 / 300 / 1000 m:  -0.34 / -0.22 / -0.20 %
     thesis-hung-cargo    100 / 300 / 1000 m:  -0.48 / -0.35 / -0.32 %
+    loaded t=+0.1m, left 100 / 300 / 1000 m:  -2.34 / -2.21 / -2.18 %
+    loaded t=+0.1m, right                  :  -3.38 / -3.22 / -3.15 %
 
 Sensitivity (loaded, R = 100 m, stiff): step 0.5 or 2 ms, contact time constant 2 ms, roll
 damping ratio 0.15, friction 1.0 all within 0.01 % of the above; the tyre cornering
