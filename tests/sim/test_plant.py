@@ -106,6 +106,36 @@ def test_positive_bank_raises_liftoff_speed(loaded: lm.Trailer, flat_left) -> No
     assert_allclose(res.speed_mps, formula, rtol=0.02)
 
 
+def test_banked_straight_road(loaded: lm.Trailer) -> None:
+    """DriveInput.bank_rad: on a straight road banked 0.06 rad (left edge down) at speed.
+
+    Source: statics of the tilted trailer: the wheels' normal loads carry the normal
+    component of the rear's static load, ``2 N_static cos b`` (the lateral tyre forces the
+    rest), and the lower (left) side carries more.  Tolerance 1e-3 (contact solver, creep).
+    """
+    bank = 0.06
+
+    def zero(s: np.ndarray) -> np.ndarray:
+        return np.zeros(np.shape(s))
+
+    def speed(t: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(t), 15.0)
+
+    def banked(s: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(s), bank)
+
+    drive = DriveInput(zero, speed, 4.0, settle_s=1.0, bank_rad=banked)
+    res = simulate_plant(loaded, drive, PlantConfig(timestep_s=0.0005))
+    assert res.status == PlantStatus.OK
+    late = res.t_s > 2.0
+    left, right = res.left_wheel_load_n[late].mean(), res.right_wheel_load_n[late].mean()
+    static = res.static_left_load_n + res.static_right_load_n
+    assert_allclose(left + right, static * math.cos(bank), rtol=1e-3)
+    assert left > 1.2 * right
+    with pytest.raises(ValueError, match="not both"):
+        simulate_plant(loaded, drive, PlantConfig(bank_rad=bank))
+
+
 def test_sensor_streams(loaded: lm.Trailer) -> None:
     """Bag-like streams: rates, dropouts, ideal samples equal the plant's truth."""
 
