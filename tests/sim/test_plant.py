@@ -1,6 +1,6 @@
 """The independent MuJoCo plant (liftoff_sim.plant) against the thesis model [Li2001].
 
-Runtime ~40 s (three quasi-static liftoff searches on a 100 m circle and a short drive).
+Runtime ~20-35 s (three quasi-static liftoff searches on a 100 m circle, two short drives).
 """
 
 from __future__ import annotations
