@@ -2,7 +2,7 @@
 
 The plant's recorded truth (speed of P, the box IMU's gyro, orientation and specific force
 from MuJoCo's ``gyro``/``accelerometer`` sensors at the IMU site) is sampled at the
-:class:`~liftoff_model.drive.SensorSpec` rates with its noise, biases, stamp jitter and
+:class:`~liftoff_sim.sensors.SensorSpec` rates with its noise, biases, stamp jitter and
 dropouts, using the synthesiser's own helpers and sample types (imported, not copied).
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from liftoff_model.drive import (
+from liftoff_sim.sensors import (
     ImuSamples,
     SensorSpec,
     SpeedSamples,

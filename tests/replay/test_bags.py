@@ -209,9 +209,9 @@ def test_regeneration_check_can_fail(tmp_path):
 
 def _rewrite(src: Path, out: Path, bump: float) -> None:
     """Copy ``src`` with ``imu.orientation.x`` of the 100th IMU message multiplied by ``bump``."""
-    import liftoff_warning.tools.make_bags as mb
     from mcap.reader import make_reader
 
+    import liftoff_warning.tools.make_bags as mb
     from liftoff_warning.bagio import BagWriter, iter_decoded
 
     with open(src, "rb") as fh:

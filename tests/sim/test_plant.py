@@ -14,7 +14,6 @@ from numpy.testing import assert_allclose
 pytest.importorskip("mujoco")
 
 import liftoff_model as lm
-from liftoff_model.drive import SensorSpec
 from liftoff_sim.plant import (
     DriveInput,
     PlantConfig,
@@ -25,6 +24,7 @@ from liftoff_sim.plant import (
     simulate_plant,
     static_wheel_loads,
 )
+from liftoff_sim.sensors import SensorSpec
 
 
 @pytest.fixture(scope="module")
