@@ -24,7 +24,7 @@ from liftoff_sim.plant import (
     simulate_plant,
     static_wheel_loads,
 )
-from liftoff_sim.sensors import SensorSpec
+from liftoff_sim.sensors import SensorSpec, roll_from_quaternion
 
 
 @pytest.fixture(scope="module")
@@ -158,7 +158,7 @@ def test_sensor_streams(loaded: lm.Trailer) -> None:
     assert_allclose(imu.linear_acceleration_mps2, res.imu_specific_force_mps2[::2], atol=1e-12)
     # Straight at constant speed before the curve: +g on z (specific force), about 1e-3.
     assert_allclose(imu.linear_acceleration_mps2[50], [0.0, 0.0, loaded.gravity_mps2], atol=0.02)
-    roll = lm.drive.roll_from_quaternion(imu.orientation_xyzw)
+    roll = roll_from_quaternion(imu.orientation_xyzw)
     assert_allclose(roll, res.roll_rad[::2], atol=1e-9)
 
     noisy = SensorSpec(imu_dropouts_s=((2.0, 2.5),))
