@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from liftoff_warning.monitor import Level, MonitorParams
+from liftoff_warning.monitor import Level
 
 #: Histogram of |a_y| / a_lift: bins of 0.05 from 0 to 1.5, the last bin open (>= 1.5).
 RATIO_EDGES: tuple[float, ...] = tuple(round(0.05 * i, 2) for i in range(31))
@@ -123,57 +123,28 @@ def open_interval_lead(
     return None if start is None else truth_abs - start
 
 
-def _thr(params: MonitorParams, lvl: Level) -> tuple[float, float]:
-    nm = lvl.name.lower()
-    return getattr(params, f"{nm}_speed_ratio"), getattr(params, f"{nm}_roll_ratio")
+def level_events(result: Any, series: Any) -> list[dict[str, Any]]:
+    """Each level change of the replay with the monitor's own reason (code and text).
 
-
-def level_events(series: Any, t0: float, params: MonitorParams) -> list[dict[str, Any]]:
-    """Each level change of the replay with its margins and a reason.
-
-    ``ReplayResult`` does not carry the monitor's reason strings, so the reason here is
-    reconstructed from the margins at the change (``reason_code`` one of ``unavailable``,
-    ``speed_ratio``, ``roll_ratio``, ``speed_ratio+roll_ratio``, ``time_to_liftoff/roll_excess``
-    (neither ratio reached the level's threshold: the time-to-liftoff or roll-excess rule
-    raised it), ``step_down`` (below the thresholds for the hold time), ``recovered``).
-    The exact text is on ``/liftoff/warning`` of ``liftoff-replay -o``.
+    From :attr:`ReplayResult.level_changes` (what the node publishes on ``liftoff/warning``);
+    the margins at the change come from the series.
     """
-    lv = series.level.astype(np.int64)
-    prev = np.concatenate(([_UNAV], lv[:-1])) if lv.size else lv
     out: list[dict[str, Any]] = []
-    for i in np.flatnonzero(lv != prev).tolist():
-        new, old = Level(int(lv[i])), Level(int(prev[i]))
-        sr = float(series.speed_ratio[i])
-        rr = float(series.roll_ratio[i])
-        turning = math.isfinite(float(series.liftoff_speed_mps[i]))
-        if new == Level.UNAVAILABLE:
-            code, text = "unavailable", "an input missing, stale, rejected or outside the model"
-        elif new == Level.OK:
-            code = "recovered" if old == Level.UNAVAILABLE else "step_down"
-            text = "margins OK" if code == "recovered" else f"below {old.name} for the hold time"
-        elif old != Level.UNAVAILABLE and new < old:
-            code, text = "step_down", f"below {old.name} for the hold time"
-        else:
-            s_thr, r_thr = _thr(params, new)
-            hits, parts = [], []
-            if turning and math.isfinite(sr) and sr >= s_thr:
-                hits.append("speed_ratio")
-                parts.append(f"speed {sr:.0%} of liftoff speed")
-            if math.isfinite(rr) and rr >= r_thr:
-                hits.append("roll_ratio")
-                parts.append(f"roll {rr:.0%} of liftoff roll")
-            code = "+".join(hits) if hits else "time_to_liftoff/roll_excess"
-            text = "; ".join(parts) if parts else "predicted time to liftoff or roll excess"
+    prev = Level.UNAVAILABLE.name
+    for ch in result.level_changes:
+        i = ch.index
         sp, sl = float(series.speed_mps[i]), float(series.liftoff_speed_mps[i])
+        sr, rr = float(series.speed_ratio[i]), float(series.roll_ratio[i])
+        turning = math.isfinite(sl)
         out.append(
             {
-                "stamp_s": float(series.stamp_s[i]),
-                "t_s": float(series.stamp_s[i]) - t0,
-                "level": new.name,
-                "previous_level": old.name,
-                "heartbeat": bool(series.heartbeat[i]),
-                "reason_code": code,
-                "reason": text,
+                "stamp_s": ch.stamp_s,
+                "t_s": ch.t_s,
+                "level": ch.level,
+                "previous_level": prev,
+                "heartbeat": ch.heartbeat,
+                "reason_code": "+".join(ch.reason_names),
+                "reason": ch.reason,
                 "speed_mps": _fin(sp),
                 "liftoff_speed_mps": _fin(sl),
                 "speed_margin_mps": _fin(sl - sp),
@@ -184,6 +155,7 @@ def level_events(series: Any, t0: float, params: MonitorParams) -> list[dict[str
                 "liftoff_roll_deg": _fin(math.degrees(float(series.liftoff_roll_rad[i]))),
             }
         )
+        prev = ch.level
     return out
 
 

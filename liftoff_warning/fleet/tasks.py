@@ -244,7 +244,7 @@ def summarise(spec: DriveSpec, result: Any, params: MonitorParams) -> dict[str, 
             row["critical_lead_s"] = metrics.open_interval_lead(
                 s.stamp_s, s.level, truth_abs, int(Level.CRITICAL)
             )
-        events = metrics.level_events(s, t0, params)
+        events = metrics.level_events(result, s)
         tl = metrics.timeline(s.stamp_s, ratio, s.roll_ratio, s.level, t0)
     else:
         row["distance_km"] = 0.0

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from liftoff_warning.monitor import Evaluation, Level
+from liftoff_warning.reasons import Reason
 
 from ._common import ALARMS, PROG
 from .topics import TopicMap
@@ -48,6 +49,27 @@ class ReplaySeries:
 
     def __len__(self) -> int:
         return int(self.stamp_s.shape[0])
+
+
+@dataclass(frozen=True)
+class LevelChange:
+    """A level change as the node publishes it on ``liftoff/warning``: when, to what, why."""
+
+    stamp_s: float
+    """Header stamp (s)."""
+    t_s: float
+    """Seconds from the bag start."""
+    level: str
+    """The new level's name."""
+    reason_code: int
+    """Bits of :class:`liftoff_warning.reasons.Reason`."""
+    reason_names: tuple[str, ...]
+    reason: str
+    """The human text beside the code."""
+    heartbeat: bool
+    """Made by the heartbeat (a silent input), not by an input message."""
+    index: int
+    """Index of this evaluation in :class:`ReplaySeries` (with ``keep_series``)."""
 
 
 @dataclass(frozen=True)
@@ -95,6 +117,8 @@ class ReplayResult:
     inputs_written: int
     error: str | None = None
     series: ReplaySeries | None = None
+    #: every level change, offline (the live replay sees margins, which carry no reason)
+    level_changes: tuple[LevelChange, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -123,6 +147,10 @@ class ReplayResult:
                 return {"value": clean(v.value), "at_s": clean(v.at_s)}
             if isinstance(v, TopicMap):
                 return {f.name: getattr(v, f.name) for f in fields(v)}
+            if isinstance(v, LevelChange):
+                return {f.name: clean(getattr(v, f.name)) for f in fields(v)}
+            if isinstance(v, tuple):
+                return [clean(x) for x in v]
             return v
 
         out = {f.name: clean(getattr(self, f.name)) for f in fields(self) if f.name != "series"}
@@ -247,6 +275,7 @@ class Accumulator:
         self.lv = array.array("B")
         self.va = array.array("B")
         self.hb = array.array("B")
+        self.changes: list[tuple[float, Evaluation, bool, int]] = []
 
     def add(self, ev: Evaluation, heartbeat: bool = False) -> None:
         t = ev.stamp_s
@@ -260,6 +289,8 @@ class Accumulator:
         self.n += 1
         self.t_prev = t
         self.lvl_prev = lvl
+        if ev.level_changed:
+            self.changes.append((t, ev, heartbeat, self.n - 1))
         if heartbeat:
             self.heartbeat_changes += 1
         if lvl != Level.UNAVAILABLE and lvl > self.top:
@@ -330,5 +361,18 @@ class Accumulator:
             min_time_to_liftoff=ext(self.ttl),
             time_in_level_s={lv.name: self.time_in[lv] for lv in Level},
             series=self.series(),
+            level_changes=tuple(
+                LevelChange(
+                    stamp_s=t,
+                    t_s=rel(t),
+                    level=ev.level.name,
+                    reason_code=int(ev.reason_code),
+                    reason_names=tuple(Reason(ev.reason_code).names),
+                    reason=ev.reason,
+                    heartbeat=hb,
+                    index=i,
+                )
+                for t, ev, hb, i in self.changes
+            ),
             **kw,
         )

@@ -760,3 +760,31 @@ def test_fast_truth_scan_equals_full_decode(bag):
     from liftoff_warning.replay.truth import _truth_liftoff_decoded, truth_liftoff
 
     assert truth_liftoff(bag, "/truth") == _truth_liftoff_decoded(bag, "/truth")
+
+
+def test_level_changes_carry_the_monitor_reason_codes(ramp_bag: Path, table: LiftoffTable) -> None:
+    """Every level change is in the result with its code and text (nothing re-derived)."""
+    from liftoff_warning.reasons import Reason
+
+    r = replay_offline(ramp_bag, table)
+    s = r.series
+    assert s is not None and r.level_changes
+    changes = np.flatnonzero(np.diff(s.level.astype(np.int16))) + 1
+    assert [c.index for c in r.level_changes] == changes.tolist()
+    for c in r.level_changes:
+        assert c.level == Level(int(s.level[c.index])).name
+        assert set(c.reason_names) == set(Reason(c.reason_code).names)
+        if c.level == "UNAVAILABLE":
+            assert c.reason_code & (
+                Reason.WAITING_FOR_INPUT
+                | Reason.INPUT_FAULT
+                | Reason.INPUT_STALE
+                | Reason.WARMING_UP
+            )
+        elif c.level in ("ADVISORY", "WARNING", "CRITICAL") and not c.reason_code & Reason.HOLDING:
+            assert c.reason_code & (
+                Reason.SPEED_RATIO | Reason.ROLL_RATIO | Reason.TIME_TO_LIFTOFF | Reason.ROLL_EXCESS
+            ), c
+    assert (
+        json.loads(json.dumps(r.to_dict()))["level_changes"][0]["level"] == r.level_changes[0].level
+    )
