@@ -17,6 +17,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .liquid import Tank
+
 #: Standard gravity (m/s^2), the thesis's ``g`` in eq. (3.23).
 STANDARD_GRAVITY_MPS2 = 9.80665
 
@@ -85,6 +87,19 @@ class Trailer:
         Gravitational acceleration ``g`` (m/s^2), eq. (3.23).
     name
         Human-readable label (preset name or file).
+    tyre_vertical_stiffness_npm
+        Vertical stiffness of the rear axle group's tyres on one side, ``k_t`` (N/m);
+        ``inf`` = rigid tyres, the thesis's idealisation (see :mod:`liftoff_model.compliance`).
+    tyre_lateral_stiffness_npm
+        Lateral stiffness of the rear axle group's tyres on one side at the static load,
+        ``k_y`` (N/m); ``inf`` = rigid.
+    suspension_lash_rad
+        Free roll of the cargo box about the A-P axis before the roll spring engages (rad).
+    fifth_wheel_lash_rad
+        Fifth-wheel free play (rad); A transmits no roll moment in [Li2001], so it acts as an
+        extra free roll of the box about the A-P axis, added to ``suspension_lash_rad``.
+    tanks
+        Partly filled liquid tanks on the cargo box (:mod:`liftoff_model.liquid`).
     """
 
     kingpin_to_roll_centre_m: float
@@ -103,12 +118,33 @@ class Trailer:
     hung_cargos: tuple[HungCargo, ...] = field(default_factory=tuple)
     gravity_mps2: float = STANDARD_GRAVITY_MPS2
     name: str = "custom"
+    tyre_vertical_stiffness_npm: float = math.inf
+    tyre_lateral_stiffness_npm: float = math.inf
+    suspension_lash_rad: float = 0.0
+    fifth_wheel_lash_rad: float = 0.0
+    tanks: tuple[Tank, ...] = field(default_factory=tuple)
 
     # -- derived quantities -------------------------------------------------------------
     @property
     def box_mass_kg(self) -> float:
         """Cargo-box mass ``m_C = W_C / g`` (kg)."""
         return self.box_weight_n / self.gravity_mps2
+
+    @property
+    def idealised(self) -> bool:
+        """True for the thesis's idealisation: rigid tyres, no lash, no liquid cargo."""
+        return (
+            math.isinf(self.tyre_vertical_stiffness_npm)
+            and math.isinf(self.tyre_lateral_stiffness_npm)
+            and self.suspension_lash_rad == 0.0
+            and self.fifth_wheel_lash_rad == 0.0
+            and not self.tanks
+        )
+
+    @property
+    def lash_rad(self) -> float:
+        """Total free roll of the box before the roll spring engages (rad)."""
+        return self.suspension_lash_rad + self.fifth_wheel_lash_rad
 
     @property
     def undercarriage_mass_kg(self) -> float:
@@ -147,6 +183,7 @@ class Trailer:
             self.box_weight_n
             + self.undercarriage_weight_n
             + sum(c.weight_n for c in self.hung_cargos)
+            + sum(k.liquid_weight_n for k in self.tanks)
         )
 
     def box_inertia_matrix(self) -> np.ndarray:
@@ -168,5 +205,6 @@ class Trailer:
             cg_lat_m=-self.cg_lat_m,
             box_inertia_kgm2=tuple((float(r[0]), float(r[1]), float(r[2])) for r in im),
             hung_cargos=tuple(replace(c, lat_pos_m=-c.lat_pos_m) for c in self.hung_cargos),
+            tanks=tuple(replace(k, lat_pos_m=-k.lat_pos_m) for k in self.tanks),
             name=f"{self.name} (mirrored)",
         )

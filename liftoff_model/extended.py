@@ -1,0 +1,298 @@
+"""Solvers for the extended model (:mod:`liftoff_model.compliance`): liftoff and steady roll.
+
+Unknowns of a liftoff point: suspension roll ``psi``, tyre roll ``phi_t``, axle shift ``y_t``
+and lateral acceleration ``a``; equations: extended (3.20), tyre compatibility, lateral tyre
+deflection and ``N_i = 0`` (extended (3.19)).  Newton's method, vectorised over curvature,
+with complex-step Jacobians, started from the thesis's rigid solution of the same trailer
+(liquid frozen at its rest position).  Sub-liftoff steady state: the first three equations
+with ``a`` given.  Every point is checked on the full equations before it is CONVERGED.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .compliance import box_roll_angles, extended_residuals
+from .road import FLAT, Road, rigid_bank_ratio
+from .solve import Status, _direction_sign, _residual_scale, solve_liftoff, solve_steady
+from .trailer import HungCargo, Trailer
+
+Array = Any
+
+_H = 1e-30
+_MAX_NEWTON = 60
+
+
+def rigid_counterpart(trailer: Trailer) -> Trailer:
+    """The thesis idealisation of ``trailer``: rigid tyres, no lash, liquid frozen at rest.
+
+    Each tank compartment becomes a point mass at the liquid's rest centre of gravity (a hung
+    cargo with a zero cord, chapter 5 of [Li2001]).
+    """
+    frozen = tuple(
+        HungCargo(
+            weight_n=k.liquid_weight_n / k.compartments,
+            long_pos_m=x,
+            lat_pos_m=k.lat_pos_m,
+            cord_length_m=0.0,
+            height_m=k.axis_height_m - k.rest_cg_depth_m,
+        )
+        for k in trailer.tanks
+        for x in k.compartment_long_pos_m()
+    )
+    return replace(
+        trailer,
+        tyre_vertical_stiffness_npm=math.inf,
+        tyre_lateral_stiffness_npm=math.inf,
+        suspension_lash_rad=0.0,
+        fifth_wheel_lash_rad=0.0,
+        tanks=(),
+        hung_cargos=trailer.hung_cargos + frozen,
+    )
+
+
+@dataclass(frozen=True)
+class ExtendedLiftoff:
+    """Liftoff of the extended model at many curvatures, one direction and one road."""
+
+    curvature_per_m: np.ndarray
+    direction: int
+    road: Road
+    speed_mps: np.ndarray
+    """Liftoff speed (m/s); inf on a straight road or with NO_LIFTOFF."""
+    lateral_accel_mps2: np.ndarray
+    """``v^2 / R`` at liftoff (m/s^2)."""
+    roll_rad: np.ndarray
+    """Suspension roll ``psi`` of the box about the A-P axis at liftoff (rad)."""
+    tyre_roll_rad: np.ndarray
+    """Tyre roll ``phi_t`` of the whole trailer at liftoff (rad)."""
+    shift_m: np.ndarray
+    """Lateral tyre deflection of the axle along ``U2`` (m)."""
+    box_roll_road_rad: np.ndarray
+    """Outward roll of the box relative to the road (rad)."""
+    box_roll_gravity_rad: np.ndarray
+    """Outward roll of the box relative to gravity (what an IMU reads) (rad)."""
+    status: np.ndarray
+    iterations: np.ndarray
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where the solve converged."""
+        return self.status == Status.CONVERGED
+
+
+@dataclass(frozen=True)
+class ExtendedSteady:
+    """Steady turn below liftoff in the extended model."""
+
+    roll_rad: np.ndarray
+    """Suspension roll ``psi`` about the A-P axis (rad)."""
+    tyre_roll_rad: np.ndarray
+    """Tyre roll ``phi_t`` (rad)."""
+    box_roll_road_rad: np.ndarray
+    """Outward box roll relative to the road (rad)."""
+    box_roll_gravity_rad: np.ndarray
+    """Outward box roll relative to gravity = road-relative roll minus bank (rad)."""
+    inner_wheel_load_n: np.ndarray
+    """Inner tyre load (N); negative beyond liftoff (LIFTED)."""
+    status: np.ndarray
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where converged with the wheels on the ground."""
+        return self.status == Status.CONVERGED
+
+
+def _equations(
+    tr: Trailer, x: list[Array], kappa: Array, side: int, road: Road, accel: Array | None
+) -> tuple[list[Array], Any]:
+    scale = _residual_scale(tr)
+    w = tr.total_weight_n
+    a = x[3] if accel is None else accel
+    res = extended_residuals(tr, x[0], x[1], x[2], a, kappa, side, road)
+    eqs = [res.roll / scale, res.compatibility, res.lateral]
+    if accel is None:
+        eqs.append(res.inner_load_n / w)
+    return eqs, res
+
+
+def _newton(
+    tr: Trailer, x0: list[np.ndarray], kappa: np.ndarray, side: int, road: Road, accel: Any
+) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    x = [np.array(v, dtype=float) for v in x0]
+    n_u = len(x)
+    done = np.zeros(x[0].shape, dtype=bool)
+    iters = np.zeros(x[0].shape, dtype=np.int32)
+    limits = (0.05, 0.05, 0.05, None)
+    for _ in range(_MAX_NEWTON):
+        act = ~done
+        if not act.any():
+            break
+        xa = [v[act] for v in x]
+        k = kappa[act]
+        acc_a = None if accel is None else accel[act]
+        jac = np.empty((int(act.sum()), n_u, n_u))
+        f0 = np.empty((int(act.sum()), n_u))
+        for j in range(n_u):
+            xc = [v + (1j * _H if i == j else 0.0) for i, v in enumerate(xa)]
+            eqs, _ = _equations(tr, xc, k, side, road, acc_a)
+            for i in range(n_u):
+                jac[:, i, j] = np.imag(eqs[i]) / _H
+                f0[:, i] = np.real(eqs[i])
+        with np.errstate(all="ignore"):
+            try:
+                step = np.linalg.solve(jac, f0[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = np.zeros_like(f0)
+        step = np.where(np.isfinite(step), step, 0.0)
+        for i in range(n_u):
+            lim = limits[i]
+            s = np.clip(step[:, i], -lim, lim) if lim else step[:, i]
+            if lim is None:  # acceleration: at most 20 % per step
+                s = np.clip(s, -0.2 * np.abs(xa[i]) - 1e-3, 0.2 * np.abs(xa[i]) + 1e-3)
+            x[i][act] = xa[i] - s
+            step[:, i] = s
+        iters[act] += 1
+        tol = 1e-14 * np.maximum(1.0, np.abs(np.stack(xa, axis=1)))
+        small = np.all(np.abs(step) <= tol, axis=1)
+        idx = np.flatnonzero(act)
+        done[idx[small]] = True
+    return x, done, iters
+
+
+def _kappa(radius_m: Array | None, curvature_per_m: Array | None) -> np.ndarray:
+    if (radius_m is None) == (curvature_per_m is None):
+        raise ValueError("give exactly one of radius_m and curvature_per_m")
+    if radius_m is not None:
+        r = np.asarray(radius_m, dtype=float)
+        if np.any(r <= 0) or np.any(np.isnan(r)):
+            raise ValueError("radius_m must be positive")
+        with np.errstate(divide="ignore"):
+            return np.asarray(1.0 / r, dtype=float)
+    k = np.asarray(curvature_per_m, dtype=float)
+    if np.any(k < 0) or np.any(np.isnan(k)):
+        raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    return k
+
+
+def solve_liftoff_extended(
+    trailer: Trailer,
+    *,
+    radius_m: Array | None = None,
+    curvature_per_m: Array | None = None,
+    direction: str | int = "left",
+    road: Road = FLAT,
+) -> ExtendedLiftoff:
+    """Liftoff with tyre compliance, lash, liquid cargo and road bank/grade, many radii at once.
+
+    Exact in its limits: for the thesis idealisation on a flat road it returns the thesis's
+    liftoff (tests/model/test_compliance.py, 1e-9 relative).
+    """
+    side = _direction_sign(direction)
+    kappa = _kappa(radius_m, curvature_per_m)
+    shape = kappa.shape
+    k = kappa.reshape(-1)
+    rigid = solve_liftoff(rigid_counterpart(trailer), curvature_per_m=k, direction=side)
+    status = rigid.status.astype(np.int8).copy()
+    ok = rigid.converged
+    g = trailer.gravity_mps2
+    s_thr = rigid.lateral_accel_mps2 / g
+    with np.errstate(invalid="ignore"):
+        a0 = g * np.where(
+            ok, np.vectorize(rigid_bank_ratio)(np.where(ok, s_thr, 0.3), road.bank_rad), np.nan
+        )
+    psi0 = rigid.roll_rad + trailer.lash_rad
+    n = k.size
+    out = {key: np.full(n, np.nan) for key in ("psi", "phi", "y", "a", "road", "grav")}
+    iters = np.zeros(n, dtype=np.int32)
+    if ok.any():
+        zeros = np.zeros(int(ok.sum()))
+        x, done, it = _newton(
+            trailer, [psi0[ok], zeros, zeros.copy(), a0[ok]], k[ok], side, road, None
+        )
+        eqs, res = _equations(trailer, x, k[ok], side, road, None)
+        good = done & (x[3] > 0) & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
+        idx = np.flatnonzero(ok)
+        status[idx[~good]] = Status.NOT_CONVERGED
+        rr, rg = box_roll_angles(res, side)
+        for key, val in zip(("psi", "phi", "y", "a", "road", "grav"), (*x, rr, rg), strict=True):
+            out[key][idx] = np.where(good, val, np.nan)
+        iters[idx] = it
+    conv = status == Status.CONVERGED
+    a = out["a"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        speed = np.where(k > 0, np.sqrt(a / np.where(k > 0, k, 1.0)), np.inf)
+    speed = np.where(conv, speed, np.where(status == Status.NO_LIFTOFF, np.inf, np.nan))
+    return ExtendedLiftoff(
+        curvature_per_m=kappa,
+        direction=side,
+        road=road,
+        speed_mps=speed.reshape(shape),
+        lateral_accel_mps2=a.reshape(shape),
+        roll_rad=out["psi"].reshape(shape),
+        tyre_roll_rad=out["phi"].reshape(shape),
+        shift_m=out["y"].reshape(shape),
+        box_roll_road_rad=out["road"].reshape(shape),
+        box_roll_gravity_rad=out["grav"].reshape(shape),
+        status=status.reshape(shape),
+        iterations=iters.reshape(shape),
+    )
+
+
+def solve_steady_extended(
+    trailer: Trailer,
+    *,
+    lateral_accel_mps2: Array,
+    curvature_per_m: Array,
+    direction: str | int = "left",
+    road: Road = FLAT,
+    roll_guess_rad: Array | None = None,
+) -> ExtendedSteady:
+    """Steady roll below liftoff with tyre roll: suspension, tyre and total box roll.
+
+    The box roll relative to gravity (the IMU's) is tyre roll + suspension roll - bank
+    (exactly: measured from the rolled box axis, see :func:`~.compliance.box_roll_angles`).
+    """
+    side = _direction_sign(direction)
+    a, k = np.broadcast_arrays(
+        np.asarray(lateral_accel_mps2, dtype=float), np.asarray(curvature_per_m, dtype=float)
+    )
+    shape = a.shape
+    a = a.reshape(-1).copy()
+    k = k.reshape(-1).copy()
+    rigid = solve_steady(
+        rigid_counterpart(trailer),
+        lateral_accel_mps2=a,
+        curvature_per_m=k,
+        direction=side,
+        roll_guess_rad=None if roll_guess_rad is None else np.ravel(roll_guess_rad),
+    )
+    status = rigid.status.astype(np.int8).copy()
+    usable = (status == Status.CONVERGED) | (status == Status.LIFTED)
+    psi0 = np.where(usable, rigid.roll_rad, 0.0) + trailer.lash_rad * (a > 0)
+    zeros = np.zeros(a.shape)
+    x, done, _ = _newton(trailer, [psi0, zeros, zeros.copy()], k, side, road, a)
+    eqs, res = _equations(trailer, x, k, side, road, a)
+    good = done & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
+    load = np.real(res.inner_load_n)
+    new = np.where(good, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
+    new[good & (load < 0)] = Status.LIFTED
+    status = np.where(usable, new, status).astype(np.int8)
+    rr, rg = box_roll_angles(res, side)
+    nan = ~np.isin(status, (Status.CONVERGED, Status.LIFTED))
+
+    def out(v: np.ndarray) -> np.ndarray:
+        return np.where(nan, np.nan, v).reshape(shape)
+
+    return ExtendedSteady(
+        roll_rad=out(x[0]),
+        tyre_roll_rad=out(x[1]),
+        box_roll_road_rad=out(rr),
+        box_roll_gravity_rad=out(rg),
+        inner_wheel_load_n=out(load),
+        status=status.reshape(shape),
+    )
