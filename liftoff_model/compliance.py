@@ -154,7 +154,7 @@ def extended_residuals(
     def acc(r: Vec) -> Vec:
         """``omega x (omega x r_OX)`` about the vertical axis, eqs. (3.8), (3.31) generalised."""
         zr = _dot(z, r)
-        return tuple(a_a[i] - w2 * (r[i] - z[i] * zr) for i in range(3))  # type: ignore[return-value]
+        return tuple(a_a[i] - w2 * (r[i] - z[i] * zr) for i in range(3))
 
     def load(r: Vec, m: float) -> Vec:
         """``r_AX x m [omega x (omega x r_OX) - g]``, the body terms of (3.19)/(3.20)."""
@@ -190,7 +190,7 @@ def extended_residuals(
         ell = cargo.cord_length_m
         e: Vec = (0.0 * w2, 0.0 * w2, -1.0 + 0.0 * w2)
         for _ in range(_FIXED_POINT_ITERATIONS):
-            a_e = acc(tuple(r_as[i] + ell * e[i] for i in range(3)))  # type: ignore[arg-type]
+            a_e = acc(tuple(r_as[i] + ell * e[i] for i in range(3)))
             f = tuple(grav[i] - a_e[i] for i in range(3))
             norm = np.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
             e = (f[0] / norm, f[1] / norm, f[2] / norm)
@@ -206,11 +206,11 @@ def extended_residuals(
             o_l, o_v = 0.0 * w2, -tank.rest_cg_depth_m + 0.0 * w2
             for _ in range(_FIXED_POINT_ITERATIONS):
                 r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
-                a_e = acc(r_e)  # type: ignore[arg-type]
+                a_e = acc(r_e)
                 f = tuple(grav[i] - a_e[i] for i in range(3))
                 o_l, o_v = liquid_cg_offset(tank, _dot(f, u2), _dot(f, u3))
             r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
-            tank_term = load(r_e, m_k)  # type: ignore[arg-type]
+            tank_term = load(r_e, m_k)
             for i in range(3):
                 box_vec[i] = box_vec[i] + tank_term[i]
 

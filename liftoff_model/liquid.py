@@ -1,4 +1,4 @@
-"""Liquid cargo in partly filled tanks: the quasi-static free-surface model (section 7.1 of [Li2001]).
+"""Liquid cargo in partly filled tanks: quasi-static free surface (section 7.1 of [Li2001]).
 
 In a steady turn the free surface of the liquid stays normal to the apparent gravity
 ``g - a`` (quasi-static: no sloshing).  For a tank of **circular** section of radius ``R`` with a
@@ -74,9 +74,7 @@ class Tank:
     def compartment_long_pos_m(self) -> tuple[float, ...]:
         """Distance from A back to the middle of each compartment (m)."""
         n = self.compartments
-        return tuple(
-            self.long_pos_m + self.length_m * ((i + 0.5) / n - 0.5) for i in range(n)
-        )
+        return tuple(self.long_pos_m + self.length_m * ((i + 0.5) / n - 0.5) for i in range(n))
 
     @property
     def section_area_m2(self) -> float:

@@ -1,0 +1,234 @@
+"""The extended model (tyres, lash, bank) against its limits and independent physics.
+
+* Rigid limit: rigid tyres, no lash, flat road -> the thesis's liftoff of [Li2001] to 1e-9.
+* Single roll plane: with d = 0 (A-P horizontal), L large and the box over the axle the 3-D
+  model reduces to the textbook compliant static-roll model (Gillespie, Fundamentals of Vehicle
+  Dynamics, ch. 9; fidelity notes): an independent nonlinear plane model written here, and
+  its linearised textbook form, within 1 % in the liftoff lateral acceleration.
+* Bank: the rigid single-plane reference v^2/(gR) = (S + tan b)/(1 - S tan b).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.optimize import fsolve
+
+from liftoff_model import Status, load_trailer, solve_liftoff, solve_steady
+from liftoff_model.compliance import extended_residuals
+from liftoff_model.equations import residuals
+from liftoff_model.extended import solve_liftoff_extended, solve_steady_extended
+from liftoff_model.road import Road, parse_angle, rigid_bank_ratio
+from liftoff_model.trailer import Trailer
+
+G = 9.80665
+THESIS = ("thesis-loaded", "thesis-unloaded", "thesis-partial", "thesis-hung-cargo")
+RADII = np.geomspace(15.0, 5000.0, 40)
+
+
+# -- rigid limit ------------------------------------------------------------------------------
+@pytest.mark.parametrize("preset", THESIS)
+@pytest.mark.parametrize("side", [1, -1])
+def test_rigid_limit_equals_thesis(preset, side):
+    """Source: [Li2001] eqs. (3.19)/(3.20), (5.15)-(5.17); tolerance 1e-9 relative (brief)."""
+    tr = load_trailer(preset)
+    ref = solve_liftoff(tr, radius_m=RADII, direction=side)
+    ext = solve_liftoff_extended(tr, radius_m=RADII, direction=side)
+    assert np.all(ext.status == Status.CONVERGED)
+    assert_allclose(ext.speed_mps, ref.speed_mps, rtol=1e-9)
+    assert_allclose(ext.roll_rad, ref.roll_rad, rtol=1e-9)
+    assert_allclose(ext.lateral_accel_mps2, ref.lateral_accel_mps2, rtol=1e-9)
+    assert np.all(ext.tyre_roll_rad == 0.0) and np.all(ext.shift_m == 0.0)
+
+
+@pytest.mark.parametrize("preset", THESIS)
+def test_rigid_limit_residuals_and_steady(preset):
+    tr = load_trailer(preset)
+    psi, a, k = np.array([0.0, 0.03, 0.1]), np.array([0.0, 2.0, 3.5]), np.array([0.0, 0.01, 0.05])
+    for side in (1, -1):
+        r0 = residuals(tr, psi, a, k, side)
+        r1 = extended_residuals(tr, psi, 0.0, 0.0, a, k, side)
+        scale = tr.total_weight_n * tr.kingpin_to_roll_centre_m * tr.track_width_m
+        assert_allclose(r1.roll, r0.roll, rtol=0, atol=1e-12 * scale)
+        assert_allclose(r1.lift, r0.lift, rtol=0, atol=1e-12 * scale)
+        s0 = solve_steady(tr, lateral_accel_mps2=a, curvature_per_m=k, direction=side)
+        s1 = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k, direction=side)
+        assert_allclose(s1.roll_rad, s0.roll_rad, rtol=1e-9, atol=1e-12)
+        assert_allclose(s1.inner_wheel_load_n, s0.inner_wheel_load_n, rtol=1e-9)
+
+
+# -- single roll plane ---------------------------------------------------------------------------
+def single_plane_liftoff_g(
+    track: float,
+    cg_height: float,
+    roll_centre_height: float,
+    weight: float,
+    k_tyre_side: float,
+    k_roll: float,
+    k_lat_side: float = math.inf,
+    lash: float = 0.0,
+) -> float:
+    """Independent single-roll-plane static-roll model at inner-wheel liftoff (a_y / g).
+
+    Plane (y outward, z up).  Tyre roll phi_t about the ground point under the axle centre:
+    at liftoff the outer tyre carries W, T sin(phi_t) = W / k_t.  The roll centre P is at
+    R(phi_t) (0, h_r); the CG at P + R(phi_t + phi_s) (0, h - h_r), shifted outward by the
+    lateral tyre deflection W (a/g) / (2 k_y).  Suspension: K_s (phi_s - lash) = moment of
+    gravity and the outward inertial force about P.  Liftoff: moment about the outer contact.
+    """
+    phi_t = math.asin(weight / (k_tyre_side * track)) if math.isfinite(k_tyre_side) else 0.0
+    hc = cg_height - roll_centre_height
+
+    def rot(phi: float, y: float, z: float) -> tuple[float, float]:
+        return y * math.cos(phi) + z * math.sin(phi), -y * math.sin(phi) + z * math.cos(phi)
+
+    def eqs(x: np.ndarray) -> list[float]:
+        ay, phi_s = float(x[0]), float(x[1])
+        py, pz = rot(phi_t, 0.0, roll_centre_height)
+        cy, cz = rot(phi_t + phi_s, 0.0, hc)
+        shift = 0.0 if math.isinf(k_lat_side) else weight * ay / (2.0 * k_lat_side)
+        spring = k_roll * (phi_s - lash) - weight * (cy + ay * cz)
+        contact_y = 0.5 * track * math.cos(phi_t)
+        lift = weight * (contact_y - (py + cy + shift)) - weight * ay * (pz + cz)
+        return [spring / (weight * track), lift / (weight * track)]
+
+    sol = fsolve(eqs, [0.5 * track / cg_height, 0.05], xtol=1e-12)
+    return float(sol[0])
+
+
+def textbook_linear_g(track, h, h_r, r_t, r_s, weight=1.0, k_lat_side=math.inf, lash=0.0):
+    """a_y/g = [T/2h - lash (1 - h_r/h)] / [1 + R_t + R_s (1 - h_r/h) + W/(k_y h)] (notes)."""
+    lat = 0.0 if math.isinf(k_lat_side) else weight / (2.0 * k_lat_side * h)
+    num = track / (2 * h) - lash * (1 - h_r / h)
+    return num / (1 + r_t + r_s * (1 - h_r / h) + lat)
+
+
+def plane_trailer(track, h, h_r, weight, k_tyre, k_roll, k_lat=math.inf, lash=0.0) -> Trailer:
+    """The 3-D model in its single-plane limit: d = 0, L = 2 km, box CG over the axle."""
+    big = 2000.0
+    return Trailer(
+        kingpin_to_roll_centre_m=big,
+        cg_long_m=big,
+        track_width_m=track,
+        cg_lat_m=0.0,
+        fifth_wheel_over_roll_centre_m=0.0,
+        roll_centre_over_undercarriage_cg_m=0.3,
+        cg_height_m=h - h_r,
+        roll_centre_height_m=h_r,
+        roll_stiffness_nm_per_rad=k_roll,
+        box_weight_n=weight,
+        undercarriage_weight_n=0.0,
+        box_inertia_kgm2=((1e4, 0.0, 0.0), (0.0, 1e5, 0.0), (0.0, 0.0, 1e5)),
+        undercarriage_inertia_kgm2=(1.0, 1.0, 1.0, 0.0),
+        tyre_vertical_stiffness_npm=k_tyre,
+        tyre_lateral_stiffness_npm=k_lat,
+        suspension_lash_rad=lash,
+    )
+
+
+# The notes' worked example: T = 1.83 m, h = 2.0 m, h_r = 0.75 m, R_t 0.063, R_s 0.067 rad/g.
+T_, H_, HR_, W_ = 1.83, 2.0, 0.75, 150e3
+K_T = 2 * (W_ * H_ / 0.063) / T_**2  # R_t = W h / K_t, K_t = k_t T^2 / 2
+K_S = W_ * (H_ - HR_) * (1 + 0.067) / 0.067  # R_s = W (h - h_r) / (K_s - W (h - h_r))
+CASES = [
+    ("rigid", math.inf, 1e9, math.inf, 0.0),
+    ("tyres+suspension", K_T, K_S, math.inf, 0.0),
+    ("+1 deg lash", K_T, K_S, math.inf, math.radians(1.0)),
+    ("+lateral tyre 1 MN/m", K_T, K_S, 1.0e6, 0.0),
+]
+
+
+@pytest.mark.parametrize(("label", "k_t", "k_s", "k_y", "lash"), CASES)
+def test_single_plane_limit(label, k_t, k_s, k_y, lash):
+    """Source: single-plane compliant static roll (notes, Gillespie ch. 9); tol 1 % in a_y."""
+    tr = plane_trailer(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+    ext = solve_liftoff_extended(tr, curvature_per_m=np.array([0.0]), direction=1)
+    assert ext.status[0] == Status.CONVERGED
+    a3d = ext.lateral_accel_mps2[0] / G
+    plane = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+    assert_allclose(a3d, plane, rtol=0.01)
+    r_t = 0.0 if math.isinf(k_t) else W_ * H_ / (0.5 * k_t * T_**2)
+    r_s = W_ * (H_ - HR_) / (k_s - W_ * (H_ - HR_))
+    lin = textbook_linear_g(T_, H_, HR_, r_t, r_s, W_, k_y, lash)
+    assert_allclose(a3d, lin, rtol=0.03)  # linearised form: small-angle error ~1-2 %
+
+
+def test_worked_example_figures():
+    """Notes: rigid 0.458 g; with roll gradients 0.414 g (-9.5 %) (linearised figures)."""
+    rigid = textbook_linear_g(T_, H_, HR_, 0.0, 0.0)
+    comp = textbook_linear_g(T_, H_, HR_, 0.063, 0.067)
+    assert_allclose([rigid, comp], [0.458, 0.414], atol=0.0005)
+
+
+# -- bank ------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("side", [1, -1])
+def test_bank_follows_rigid_single_plane_trend(side):
+    """Source: v^2/(gR) = (S + tan b)/(1 - S tan b) (notes [D]); 3-D within 1 % in speed."""
+    tr = load_trailer("thesis-loaded")
+    radii = np.array([40.0, 150.0, 600.0])
+    flat = solve_liftoff_extended(tr, radius_m=radii, direction=side)
+    s = flat.lateral_accel_mps2 / G
+    for text in ("-2%", "2%", "6%", "8%"):
+        b = parse_angle(text)
+        banked = solve_liftoff_extended(tr, radius_m=radii, direction=side, road=Road(b))
+        ratio = banked.speed_mps / flat.speed_mps
+        ref = np.sqrt([rigid_bank_ratio(x, b) / x for x in s])
+        assert_allclose(ratio, ref, rtol=0.01)
+        assert np.all(np.sign(ratio - 1) == np.sign(b))
+
+
+def test_six_percent_bank_raises_speed_about_nine_percent():
+    tr = replace(load_trailer("thesis-loaded"), tyre_vertical_stiffness_npm=3.6e6)
+    flat = solve_liftoff_extended(tr, radius_m=np.array([100.0]))
+    six = solve_liftoff_extended(tr, radius_m=np.array([100.0]), road=Road(parse_angle("6%")))
+    gain = six.speed_mps[0] / flat.speed_mps[0] - 1
+    assert 0.085 < gain < 0.10
+
+
+def test_parse_angle():
+    assert_allclose(parse_angle("6%"), math.atan(0.06))
+    assert_allclose(parse_angle("3.4"), math.radians(3.4))
+    assert_allclose(parse_angle("-2 deg"), math.radians(-2))
+
+
+# -- compliance trends and the steady roll -------------------------------------------------------
+@pytest.mark.parametrize("side", [1, -1])
+def test_compliance_lowers_liftoff_and_adds_tyre_roll(side):
+    tr0 = load_trailer("thesis-loaded")
+    tr = replace(tr0, tyre_vertical_stiffness_npm=3.6e6, tyre_lateral_stiffness_npm=2.0e6)
+    rigid = solve_liftoff_extended(tr0, radius_m=RADII, direction=side)
+    soft = solve_liftoff_extended(tr, radius_m=RADII, direction=side)
+    assert np.all(soft.converged)
+    assert np.all(soft.speed_mps < rigid.speed_mps)
+    assert np.all(soft.tyre_roll_rad > 0)
+    assert np.all(side * soft.shift_m < 0)  # axle pushed outward
+    # At liftoff the outer tyres carry the whole rear load N: T sin(phi_t) = N / k_t.
+    res = extended_residuals(
+        tr,
+        soft.roll_rad,
+        soft.tyre_roll_rad,
+        soft.shift_m,
+        soft.lateral_accel_mps2,
+        soft.curvature_per_m,
+        side,
+    )
+    assert_allclose(res.inner_load_n, 0.0, atol=1e-6 * tr.total_weight_n)
+    assert_allclose(tr.track_width_m * np.sin(soft.tyre_roll_rad), res.outer_load_n / 3.6e6)
+
+
+def test_steady_roll_includes_tyre_roll_and_bank():
+    tr = replace(load_trailer("thesis-loaded"), tyre_vertical_stiffness_npm=3.6e6)
+    a = np.array([0.0, 1.0, 2.5])
+    k = np.full(3, 0.01)
+    b = parse_angle("6%")
+    st = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k, road=Road(b))
+    assert np.all(st.converged)
+    assert_allclose(st.box_roll_gravity_rad, st.box_roll_road_rad - b, atol=1e-12)
+    # Box roll relative to the road ~ suspension roll + tyre roll (axes inclined: a few %).
+    assert_allclose(st.box_roll_road_rad, st.roll_rad + st.tyre_roll_rad, rtol=0.05, atol=2e-4)
+    flat = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k)
+    assert np.all(st.inner_wheel_load_n[1:] > flat.inner_wheel_load_n[1:])  # bank helps
