@@ -31,10 +31,18 @@ from typing import Any
 import numpy as np
 
 from .errors import LiftoffError
+from .liquid import Tank
 from .solve import Status, solve_steady
 from .trailer import STANDARD_GRAVITY_MPS2, HungCargo, Trailer
 
-PRESETS = ("thesis-loaded", "thesis-unloaded", "thesis-partial", "thesis-hung-cargo")
+PRESETS = (
+    "thesis-loaded",
+    "thesis-unloaded",
+    "thesis-partial",
+    "thesis-hung-cargo",
+    "van-loaded-real-tyres",
+    "tanker-partial",
+)
 DEFAULT_PRESET = "thesis-loaded"
 
 
@@ -59,6 +67,10 @@ class FieldSpec:
     attr: str = ""
     #: positions inside a tuple-valued attribute (an inertia matrix), else ()
     at: tuple[tuple[int, ...], ...] = ()
+    #: the word ``rigid`` is accepted and means an infinite stiffness
+    rigid: bool = False
+    #: a documented typical value (the default when absent is the thesis idealisation)
+    typical: str = ""
 
     def describe_range(self) -> str:
         lo = "[" if self.allow_low else "("
@@ -75,9 +87,13 @@ def _f(
     aliases: tuple[str, ...] = (),
     allow_low: bool = True,
     weight: bool = False,
+    rigid: bool = False,
+    typical: str = "",
 ) -> FieldSpec:
     attr, at = _ATTRS[symbol]
-    return FieldSpec(name, symbol, unit, low, high, meaning, aliases, allow_low, weight, attr, at)
+    return FieldSpec(
+        name, symbol, unit, low, high, meaning, aliases, allow_low, weight, attr, at, rigid, typical
+    )
 
 
 # Where each thesis symbol lives in the dataclasses (trailer.py); the only such mapping.
@@ -109,6 +125,22 @@ _ATTRS: dict[str, tuple[str, tuple[tuple[int, ...], ...]]] = {
     "f": ("lat_pos_m", ()),
     "l": ("cord_length_m", ()),
     "H": ("height_m", ()),
+    # beyond the rigid idealisation (liftoff_model.compliance, liftoff_model.liquid)
+    "k_t": ("tyre_vertical_stiffness_npm", ()),
+    "k_y": ("tyre_lateral_stiffness_npm", ()),
+    "phi_lash": ("suspension_lash_rad", ()),
+    "phi_fw": ("fifth_wheel_lash_rad", ()),
+    "x_T": ("long_pos_m", ()),
+    "y_T": ("lat_pos_m", ()),
+    "H_T": ("axis_height_m", ()),
+    "R_T": ("", ()),  # sets both semi-axes
+    "a_T": ("semi_axis_lat_m", ()),
+    "b_T": ("semi_axis_vert_m", ()),
+    "l_T": ("length_m", ()),
+    "f_T": ("fill_ratio", ()),
+    "W_L": ("liquid_weight_n", ()),
+    "rho_L": ("", ()),  # converted to W_L = rho g f pi a b l
+    "n_T": ("compartments", ()),
 }
 
 
@@ -311,6 +343,67 @@ CARGO_FIELDS: tuple[FieldSpec, ...] = (
     _f("height", "H", "m", -1.0, 10.0, "height of the hanging point over the fifth wheel"),
 )
 
+#: Trailer fields beyond the thesis's idealisation (optional; absent = the thesis's value).
+EXTENSION_FIELDS: tuple[FieldSpec, ...] = (
+    _f(
+        "tyre_vertical_stiffness",
+        "k_t",
+        "N/m",
+        1.0e4,
+        1.0e9,
+        "vertical stiffness of the rear axle group's tyres on one side, all tyres of that side "
+        "together ('rigid' or absent = rigid, the thesis)",
+        allow_low=False,
+        rigid=True,
+        typical="3.6e6 N/m (tandem, 4 tyres per side x ~0.9 MN/m)",
+    ),
+    _f(
+        "tyre_lateral_stiffness",
+        "k_y",
+        "N/m",
+        1.0e4,
+        1.0e9,
+        "lateral stiffness of the rear axle group's tyres on one side at the static load "
+        "('rigid' or absent = rigid)",
+        allow_low=False,
+        rigid=True,
+        typical="2.0e6 N/m (tandem, 4 tyres per side x ~0.5 MN/m)",
+    ),
+    _f(
+        "suspension_lash",
+        "phi_lash",
+        "rad",
+        0.0,
+        0.1,
+        "free roll of the cargo box before the roll spring engages (absent = 0)",
+        typical="0.5 deg",
+    ),
+    _f(
+        "fifth_wheel_lash",
+        "phi_fw",
+        "rad",
+        0.0,
+        0.1,
+        "fifth-wheel free play, an extra free roll of the box about the A-P axis (absent = 0)",
+        typical="0.5 deg",
+    ),
+)
+
+#: Liquid tank fields, ``[[tank]]`` tables (liftoff_model.liquid).
+TANK_FIELDS: tuple[FieldSpec, ...] = (
+    _f("long_pos", "x_T", "m", 0.0, 25.0, "distance from the fifth wheel back to the tank middle"),
+    _f("lat_pos", "y_T", "m", -1.5, 1.5, "lateral position of the tank axis (+ = left)"),
+    _f("axis_height", "H_T", "m", -1.0, 5.0, "height of the tank axis over the fifth wheel A"),
+    _f("radius", "R_T", "m", 0.0, 2.0, "radius of a circular tank", allow_low=False),
+    _f("semi_axis_lat", "a_T", "m", 0.0, 2.0, "lateral semi-axis (elliptical)", allow_low=False),
+    _f("semi_axis_vert", "b_T", "m", 0.0, 2.0, "vertical semi-axis (elliptical)", allow_low=False),
+    _f("length", "l_T", "m", 0.0, 20.0, "length of the tank (all compartments)", allow_low=False),
+    _f("fill_ratio", "f_T", "", 0.0, 1.0, "liquid volume over tank volume", allow_low=False),
+    _f("liquid_weight", "W_L", "N", 0.0, 5.0e5, "weight of all the liquid", weight=True),
+    _f("liquid_density", "rho_L", "kg/m^3", 0.0, 3000.0, "liquid density", allow_low=False),
+    _f("compartments", "n_T", "", 1.0, 20.0, "number of equal compartments (absent = 1)"),
+)
+
 _OPTIONAL_DEFAULTS = {
     "I_C12": 0.0,
     "I_C13": 0.0,
@@ -320,6 +413,8 @@ _OPTIONAL_DEFAULTS = {
     "t": 0.0,
 }
 _CARGO_DEFAULTS = {"f": 0.0}
+_EXTENSION_DEFAULTS = {"k_t": math.inf, "k_y": math.inf, "phi_lash": 0.0, "phi_fw": 0.0}
+_TANK_DEFAULTS = {"y_T": 0.0, "n_T": 1.0}
 
 
 @functools.lru_cache(maxsize=1)
@@ -337,13 +432,18 @@ def _lookup(specs: Iterable[FieldSpec]) -> dict[str, FieldSpec]:
     return table
 
 
-_TRAILER_KEYS = _lookup(TRAILER_FIELDS)
+_TRAILER_KEYS = _lookup((*TRAILER_FIELDS, *EXTENSION_FIELDS))
 _CARGO_KEYS = _lookup(CARGO_FIELDS)
+_TANK_KEYS = _lookup(TANK_FIELDS)
 
 
 def parse_quantity(spec: FieldSpec, raw: Any, where: str) -> float:
     """Convert ``raw`` (a string such as ``"72 in"``) into the SI value of ``spec``."""
     label = f"{where}{spec.name} ({spec.symbol})"
+    if spec.rigid and isinstance(raw, str) and raw.strip().lower() == "rigid":
+        return math.inf
+    if not spec.unit and isinstance(raw, int | float) and not isinstance(raw, bool):
+        return _check_range(spec, float(raw), raw, label)  # a pure number needs no unit
     if isinstance(raw, bool) or not isinstance(raw, str | int | float):
         raise ConfigError(
             f'{label}: expected a string with a unit, e.g. "1.5 {spec.unit}"; got {raw!r}'
@@ -447,7 +547,7 @@ def _read(spec: FieldSpec, obj: Any) -> float:
 
 def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
     """Build and validate a :class:`Trailer` from a parsed TOML document."""
-    allowed_top = {"name", "description", "source", "trailer", "hung_cargo"}
+    allowed_top = {"name", "description", "source", "trailer", "hung_cargo", "tank"}
     for key in data:
         if key not in allowed_top:
             raise ConfigError(
@@ -479,13 +579,54 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
                 + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
             )
         cargos.append(HungCargo(**_build(CARGO_FIELDS, cv)))
+    extension = dict(_EXTENSION_DEFAULTS)
+    extension.update({k: v for k, v in values.items() if k in _EXTENSION_DEFAULTS})
     trailer = Trailer(
         **_build(TRAILER_FIELDS, values),
+        **_build(EXTENSION_FIELDS, extension),
         hung_cargos=tuple(cargos),
+        tanks=_tanks(data.get("tank", []), values.get("g", STANDARD_GRAVITY_MPS2)),
         name=str(data.get("name", name)),
     )
     validate_trailer(trailer)
     return trailer
+
+
+def _tanks(raw: Any, gravity: float) -> tuple[Tank, ...]:
+    """``[[tank]]`` tables: a radius or both semi-axes; a liquid weight or a density."""
+    if not isinstance(raw, list):
+        raise ConfigError("tank must be an array of tables ([[tank]])")
+    out = []
+    for i, t in enumerate(raw, start=1):
+        where = f"tank[{i}]."
+        if not isinstance(t, Mapping):
+            raise ConfigError(f"{where[:-1]} must be a table")
+        v = dict(_TANK_DEFAULTS)
+        v.update(_resolve(t, _TANK_KEYS, where))
+        if ("R_T" in v) == ("a_T" in v or "b_T" in v):
+            raise ConfigError(
+                f"{where[:-1]}: give radius (R_T) or semi_axis_lat and semi_axis_vert"
+            )
+        if "R_T" in v:
+            v["a_T"] = v["b_T"] = v.pop("R_T")
+        if ("W_L" in v) == ("rho_L" in v):
+            raise ConfigError(f"{where[:-1]}: give liquid_weight (W_L) or liquid_density (rho_L)")
+        need = ("x_T", "H_T", "a_T", "b_T", "l_T", "f_T")
+        miss = [s for s in TANK_FIELDS if s.symbol in need and s.symbol not in v]
+        if miss:
+            raise ConfigError(
+                f"{where[:-1]}: missing field(s): "
+                + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
+            )
+        if "rho_L" in v:
+            area = v["f_T"] * math.pi * v["a_T"] * v["b_T"]
+            v["W_L"] = v.pop("rho_L") * gravity * area * v["l_T"]
+        if v["n_T"] != int(v["n_T"]):
+            raise ConfigError(f"{where}compartments (n_T) = {v['n_T']:g}: must be an integer")
+        kw = {s.attr: v[s.symbol] for s in TANK_FIELDS if s.attr}
+        kw["compartments"] = int(v["n_T"])
+        out.append(Tank(**kw))
+    return tuple(out)
 
 
 def validate_trailer(trailer: Trailer) -> None:
@@ -523,6 +664,14 @@ def validate_trailer(trailer: Trailer) -> None:
             raise ConfigError(
                 f"hung_cargo[{i}].long_pos (b) = {c.long_pos_m:g} m: allowed up "
                 f"to 1.5 L = {1.5 * tr.kingpin_to_roll_centre_m:g} m"
+            )
+    for i, k in enumerate(tr.tanks, start=1):
+        if abs(k.lat_pos_m) + k.semi_axis_lat_m >= 2.0 * half_t + 1.0:
+            raise ConfigError(f"tank[{i}].lat_pos (y_T) = {k.lat_pos_m:g} m: tank off the trailer")
+        if k.long_pos_m > 1.5 * tr.kingpin_to_roll_centre_m:
+            raise ConfigError(
+                f"tank[{i}].long_pos (x_T) = {k.long_pos_m:g} m: allowed up to 1.5 L = "
+                f"{1.5 * tr.kingpin_to_roll_centre_m:g} m"
             )
     if np.any(np.linalg.eigvalsh(tr.box_inertia_matrix()) <= 0):
         raise ConfigError("box inertia (I_C11..I_C33 with products) is not positive definite")
@@ -575,11 +724,25 @@ def apply_overrides(doc: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
     out = {k: (dict(v) if isinstance(v, Mapping) else v) for k, v in doc.items()}
     out["trailer"] = dict(doc.get("trailer", {}))
     cargos = [dict(c) for c in doc.get("hung_cargo", [])]
+    tanks = [dict(c) for c in doc.get("tank", [])]
     for item in overrides:
         if "=" not in item:
             raise ConfigError(f"--set {item!r}: expected NAME=VALUE, e.g. T=62in")
         key, value = (s.strip() for s in item.split("=", 1))
         index = None
+        if key.startswith("tank") and "." in key:
+            head, key = key.split(".", 1)
+            try:
+                ti = int(head[4:]) - 1
+            except ValueError:
+                raise ConfigError(f"--set {item!r}: expected tankN.NAME=VALUE") from None
+            if key not in _TANK_KEYS or not 0 <= ti < len(tanks):
+                raise ConfigError(f"--set {item!r}: no tank number {ti + 1} or unknown tank field")
+            for k in list(tanks[ti]):
+                if _TANK_KEYS.get(k) is _TANK_KEYS[key]:
+                    del tanks[ti][k]
+            tanks[ti][key] = value
+            continue
         if key.startswith("cargo") and "." in key:
             head, key = key.split(".", 1)
             try:
@@ -614,6 +777,8 @@ def apply_overrides(doc: dict[str, Any], overrides: Iterable[str]) -> dict[str, 
             continue
         raise _unknown(key, {**_TRAILER_KEYS, **_CARGO_KEYS}, "--set: ")
     out["hung_cargo"] = cargos
+    if tanks:
+        out["tank"] = tanks
     if overrides:
         out["name"] = f"{doc.get('name', 'custom')} (modified)"
     return out
@@ -631,9 +796,20 @@ def trailer_to_dict(trailer: Trailer) -> dict[str, Any]:
     cargos = [
         {s.name: f"{_read(s, c)!r} {s.unit}" for s in CARGO_FIELDS} for c in trailer.hung_cargos
     ]
+    for s in EXTENSION_FIELDS:  # only where it leaves the thesis idealisation
+        v = _read(s, trailer)
+        if v != _EXTENSION_DEFAULTS[s.symbol]:
+            trailer_sec[s.name] = "rigid" if math.isinf(v) else f"{v!r} {s.unit}"
     doc: dict[str, Any] = {"name": trailer.name, "trailer": trailer_sec}
     if cargos:
         doc["hung_cargo"] = cargos
+    if trailer.tanks:
+        doc["tank"] = [
+            {
+                **{s.name: f"{_read(s, k)!r} {s.unit}".strip() for s in TANK_FIELDS if s.attr},
+            }
+            for k in trailer.tanks
+        ]
     return doc
 
 

@@ -22,6 +22,7 @@ from scipy.optimize import brentq
 
 from .equations import Residuals, cargo_angles, inner_wheel_load_n, residuals
 from .reduced import ReducedModel, reduce_model
+from .road import Road
 from .trailer import Trailer
 
 Array = Any
@@ -298,8 +299,13 @@ def solve_liftoff(
     radius_m: Array | None = None,
     curvature_per_m: Array | None = None,
     direction: str | int = "left",
+    road: Road | None = None,
 ) -> LiftoffSolution:
     """Liftoff speed and roll angle, eqs. (3.19)-(3.33) in [Li2001], for many radii at once.
+
+    A trailer beyond the thesis's idealisation (compliant tyres, lash, liquid tanks) or a
+    banked road is solved by :func:`liftoff_model.extended.solve_liftoff_extended`; then
+    ``roll_rad`` is the suspension roll about the A-P axis and the hung-cargo angles are nan.
 
     Parameters
     ----------
@@ -310,12 +316,16 @@ def solve_liftoff(
         give exactly one.  Any shape; negative values are not allowed (use ``direction``).
     direction
         ``"left"`` (+1) or ``"right"`` (-1); both are computed, never mirrored.
+    road
+        Bank and grade (:class:`~liftoff_model.road.Road`); ``None`` = flat, the thesis.
 
     Returns
     -------
     LiftoffSolution
     """
     side = _direction_sign(direction)
+    if not trailer.idealised or (road is not None and not road.flat):
+        return _extended_solution(trailer, radius_m, curvature_per_m, side, road)
     if (radius_m is None) == (curvature_per_m is None):
         raise ValueError("give exactly one of radius_m and curvature_per_m")
     if radius_m is not None:
@@ -399,6 +409,32 @@ def solve_liftoff(
     )
 
 
+def _extended_solution(
+    trailer: Trailer, radius_m: Array, curvature_per_m: Array, side: int, road: Road | None
+) -> LiftoffSolution:
+    from .extended import solve_liftoff_extended
+
+    ext = solve_liftoff_extended(
+        trailer,
+        radius_m=radius_m,
+        curvature_per_m=curvature_per_m,
+        direction=side,
+        road=road if road is not None else Road(),
+    )
+    nan = np.full((len(trailer.hung_cargos), *ext.curvature_per_m.shape), np.nan)
+    return LiftoffSolution(
+        curvature_per_m=ext.curvature_per_m,
+        direction=side,
+        speed_mps=ext.speed_mps,
+        roll_rad=ext.roll_rad,
+        lateral_accel_mps2=ext.lateral_accel_mps2,
+        status=ext.status,
+        iterations=ext.iterations,
+        swing_rad=nan,
+        azimuth_rad=nan.copy(),
+    )
+
+
 def liftoff(trailer: Trailer, radius_m: float, direction: str | int = "left") -> LiftoffPoint:
     """Liftoff speed and roll at one radius (see :func:`solve_liftoff`)."""
     sol = solve_liftoff(trailer, radius_m=np.array([radius_m]), direction=direction)
@@ -430,6 +466,12 @@ class SteadyState:
     """Vertical load on the inner wheels (N); zero at liftoff, negative beyond it."""
     status: np.ndarray
     """:class:`Status` codes; LIFTED where the inner-wheel load is negative."""
+    tyre_roll_rad: np.ndarray | None = None
+    """Tyre roll of the whole trailer (rad); ``None`` for the thesis's rigid tyres (zero)."""
+    box_roll_road_rad: np.ndarray | None = None
+    """Outward box roll relative to the road (rad); set by the extended model."""
+    box_roll_gravity_rad: np.ndarray | None = None
+    """Outward box roll relative to gravity, what an IMU reads (rad); extended model."""
 
     @property
     def converged(self) -> np.ndarray:
@@ -444,6 +486,7 @@ def solve_steady(
     curvature_per_m: Array,
     direction: str | int = "left",
     roll_guess_rad: Array | None = None,
+    road: Road | None = None,
 ) -> SteadyState:
     """Steady roll ``psi(a, kappa)`` from (3.20) and the inner-wheel load from (3.19).
 
@@ -460,8 +503,30 @@ def solve_steady(
         ``"left"`` or ``"right"``.
     roll_guess_rad
         Optional starting roll for Newton's method (rad).
+    road
+        Bank and grade; ``None`` = flat.  With it, or with a trailer beyond the thesis's
+        idealisation, the extended model solves (tyre roll and both box rolls filled in).
     """
     side = _direction_sign(direction)
+    if not trailer.idealised or (road is not None and not road.flat):
+        from .extended import solve_steady_extended
+
+        ext = solve_steady_extended(
+            trailer,
+            lateral_accel_mps2=lateral_accel_mps2,
+            curvature_per_m=curvature_per_m,
+            direction=side,
+            road=road if road is not None else Road(),
+            roll_guess_rad=roll_guess_rad,
+        )
+        return SteadyState(
+            ext.roll_rad,
+            ext.inner_wheel_load_n,
+            ext.status,
+            ext.tyre_roll_rad,
+            ext.box_roll_road_rad,
+            ext.box_roll_gravity_rad,
+        )
     a, k = np.broadcast_arrays(
         np.asarray(lateral_accel_mps2, dtype=float), np.asarray(curvature_per_m, dtype=float)
     )
