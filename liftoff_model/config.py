@@ -623,7 +623,7 @@ def _tanks(raw: Any, gravity: float) -> tuple[Tank, ...]:
             v["W_L"] = v.pop("rho_L") * gravity * area * v["l_T"]
         if v["n_T"] != int(v["n_T"]):
             raise ConfigError(f"{where}compartments (n_T) = {v['n_T']:g}: must be an integer")
-        kw = {s.attr: v[s.symbol] for s in TANK_FIELDS if s.attr}
+        kw: dict[str, Any] = {s.attr: v[s.symbol] for s in TANK_FIELDS if s.attr}
         kw["compartments"] = int(v["n_T"])
         out.append(Tank(**kw))
     return tuple(out)
