@@ -6,6 +6,7 @@ import argparse
 import csv
 import io
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,6 +17,7 @@ import numpy as np
 from . import MODEL_VERSION, __version__
 from .config import DEFAULT_PRESET, PRESETS, ConfigError, load_trailer, trailer_to_dict
 from .errors import report
+from .road import Road, RoadError, parse_angle
 from .solve import solve_liftoff
 from .table import (
     DEFAULT_INTERVALS,
@@ -38,6 +40,11 @@ straight road to {DEFAULT_MIN_RADIUS_M:g} m, so that the node's interpolation er
 uniform; --log-radii RMIN:RMAX:N gives a log-spaced grid instead. JSON output written
 without --radius/--log-radii is the node's table file (liftoff_warning_node
 trailer:=FILE.json).
+
+--road-bank ANGLE solves on a banked road: degrees (3.4, 3.4deg) or a slope (6% =
+atan(0.06)); positive = the road falls toward the centre of the curve (superelevation),
+negative = adverse (outside crown). A comma list (-2%,0,6%) makes a table over curvature x
+bank (JSON format liftoff-table/2, read with liftoff_model.banked.load_banked_table).
 """
 
 
@@ -87,6 +94,11 @@ def _parser() -> argparse.ArgumentParser:
         default=DEFAULT_INTERVALS,
         metavar="N",
         help=f"curvature intervals of the lookup grid (default {DEFAULT_INTERVALS})",
+    )
+    p.add_argument(
+        "--road-bank",
+        metavar="ANGLE[,ANGLE...]",
+        help="road bank: degrees or a slope such as 6%% (+ = falls toward the curve centre)",
     )
     p.add_argument("--direction", choices=("left", "right", "both"), default="both")
     p.add_argument("--format", choices=("text", "csv", "json"), default="text")
@@ -142,6 +154,9 @@ def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
         f"{'radius_m':>10} {'dir':>5} {'v_m/s':>9} {'v_km/h':>8} {'roll_deg':>9} "
         f"{'a_g':>7} {'status':>10}"
     )
+    banked = any("road_bank_deg" in r for r in rows)
+    if banked:
+        head += f" {'bank_deg':>8}"
     if cargo:
         head += "  cargo swing/azimuth deg"
     out.write(head + "\n")
@@ -158,6 +173,8 @@ def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
             f"{f(r['liftoff_roll_deg'], '9.4f'):>9} {f(r['lateral_accel_g'], '7.4f'):>7} "
             f"{r['status']:>10}"
         )
+        if banked:
+            line += f" {r['road_bank_deg']:8.3f}"
         for c in r.get("cargos", []):
             line += f"  {f(c['swing_deg'], '.3f')}/{f(c['azimuth_deg'], '.3f')}"
         out.write(line + "\n")
@@ -179,13 +196,17 @@ def _csv(rows: list[dict[str, Any]]) -> str:
         "converged",
         "status",
     ]
+    banked = any("road_bank_deg" in r for r in rows)
+    if banked:
+        fields.append("road_bank_deg")
+    n_fixed = len(fields)
     for j in range(n_cargo):
         fields += [f"cargo{j + 1}_swing_deg", f"cargo{j + 1}_azimuth_deg"]
     w = csv.writer(out, lineterminator="\n")
     w.writerow(fields)
     for r in rows:
         vals: list[Any] = []
-        for k in fields[:10]:
+        for k in fields[:n_fixed]:
             v = r[k]
             if v is None:
                 v = "inf" if k in ("radius_m", "liftoff_speed_mps", "liftoff_speed_kmh") else ""
@@ -232,6 +253,62 @@ def _plot(path: str, rows: list[dict[str, Any]], trailer: Trailer) -> None:
     plt.close(fig)
 
 
+def _banks(text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [parse_angle(t) for t in text.split(",") if t.strip()] or None
+    except RoadError as exc:
+        raise ConfigError(f"--road-bank: {exc}") from None
+
+
+def _banked(
+    args: argparse.Namespace,
+    trailer: Trailer,
+    radii: np.ndarray | None,
+    directions: list[str],
+    banks: list[float],
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Rows (each with ``road_bank_deg``) and the document for one or more road banks."""
+    rows: list[dict[str, Any]] = []
+    doc: dict[str, Any]
+    if radii is None:
+        if len(banks) == 1:
+            doc = build_table(
+                trailer,
+                min_radius_m=args.min_radius,
+                intervals=args.intervals,
+                road_bank_rad=banks[0],
+            ).to_document()
+            subs = [doc]
+        else:
+            doc = build_table(
+                trailer, min_radius_m=args.min_radius, intervals=args.intervals, banks_rad=banks
+            ).to_document()
+            subs = doc["tables"]
+        for sub in subs:
+            sub["rows"] = [r for r in sub["rows"] if r["direction"] in directions]
+            for r in sub["rows"]:
+                r["road_bank_deg"] = math.degrees(sub.get("road_bank_rad", 0.0))
+            rows.extend(sub["rows"])
+        return doc, rows
+    for b in banks:
+        for d in directions:
+            sol = solve_liftoff(trailer, radius_m=radii, direction=d, road=Road(bank_rad=b))
+            for r in solution_rows(sol):
+                r["road_bank_deg"] = math.degrees(b)
+                rows.append(r)
+    doc = {
+        "format": TABLE_FORMAT,
+        "model_version": MODEL_VERSION,
+        "generator": f"liftoff_model {__version__}",
+        "trailer": trailer_to_dict(trailer),
+        "units": {**UNITS, "road_bank_deg": "deg (+ = road falls toward the curve centre)"},
+        "rows": rows,
+    }
+    return doc, rows
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``liftoff-table``; returns the exit code (2 for user errors)."""
     args = _parser().parse_args(argv)
@@ -239,8 +316,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         trailer = load_trailer(args.trailer, args.overrides)
         radii = _radii(args, trailer)
         directions = ["left", "right"] if args.direction == "both" else [args.direction]
+        banks = _banks(args.road_bank)
         doc: dict[str, Any]
-        if radii is None:
+        if banks is not None and (len(banks) > 1 or banks[0] != 0.0):
+            doc, rows = _banked(args, trailer, radii, directions, banks)
+        elif radii is None:
             if args.intervals < 4 or args.intervals > 100000:
                 raise ConfigError("--intervals: allowed 4 .. 100000")
             table = build_table(trailer, min_radius_m=args.min_radius, intervals=args.intervals)

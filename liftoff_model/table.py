@@ -13,18 +13,25 @@ from __future__ import annotations
 import functools
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, overload
 
 import numpy as np
 
 from . import MODEL_VERSION, __version__
 from .config import ConfigError, trailer_from_dict, trailer_to_dict
+from .road import Road
 from .solve import LiftoffSolution, Status, solve_liftoff, solve_steady
 from .trailer import Trailer
 
+if TYPE_CHECKING:
+    from .banked import BankedTable
+
 TABLE_FORMAT = "liftoff-table/1"
+#: A table over curvature x road bank (liftoff_model.banked); /1 files stay loadable.
+BANKED_TABLE_FORMAT = "liftoff-table/2"
 DEFAULT_MIN_RADIUS_M = 10.0
 DEFAULT_INTERVALS = 256
 DEFAULT_ACCEL_FRACTIONS = 31  # 0, 0.05, ..., 1.5 of the liftoff lateral acceleration
@@ -111,6 +118,8 @@ class LiftoffTable:
     left: DirectionTable
     right: DirectionTable
     model_version: str = MODEL_VERSION
+    road_bank_rad: float = 0.0
+    """Road bank the table was solved for (rad, + = falls toward the curve centre)."""
 
     # -- derived --------------------------------------------------------------------------
     @property
@@ -169,6 +178,12 @@ class LiftoffTable:
     # -- persistence ----------------------------------------------------------------------
     def to_document(self) -> dict[str, Any]:
         """JSON-ready document: trailer, units, model version, rows and the lookup grid."""
+        doc = self._document()
+        if self.road_bank_rad != 0.0:
+            doc["road_bank_rad"] = self.road_bank_rad
+        return doc
+
+    def _document(self) -> dict[str, Any]:
         return {
             "format": TABLE_FORMAT,
             "model_version": self.model_version,
@@ -238,6 +253,17 @@ def load_table(path: str | Path) -> LiftoffTable:
         raise ConfigError(f"{p}: cannot read table: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{p}: not a JSON table file ({exc})") from None
+    return table_from_document(doc, str(p))
+
+
+def table_from_document(doc: Any, where: str) -> LiftoffTable:
+    """A :class:`LiftoffTable` from a parsed ``liftoff-table/1`` document (``where``: errors)."""
+    p = where
+    if isinstance(doc, dict) and doc.get("format") == BANKED_TABLE_FORMAT:
+        raise ConfigError(
+            f"{p}: a table over curvature x road bank ({BANKED_TABLE_FORMAT}); load it with "
+            "liftoff_model.banked.load_banked_table"
+        )
     if not isinstance(doc, dict) or doc.get("format") != TABLE_FORMAT:
         raise ConfigError(f"{p}: not a liftoff table (format {TABLE_FORMAT!r} expected)")
     if doc.get("model_version") != MODEL_VERSION:
@@ -250,7 +276,7 @@ def load_table(path: str | Path) -> LiftoffTable:
             f"{p}: has rows for chosen radii only, no lookup grid; make the "
             "node's table without --radius"
         )
-    trailer = trailer_from_dict(doc["trailer"], name=doc["trailer"].get("name", p.stem))
+    trailer = trailer_from_dict(doc["trailer"], name=doc["trailer"].get("name", Path(p).stem))
     g = doc["grid"]
     k = _unfloats(g["curvature_per_m"])
     f = _unfloats(g["accel_fraction"])
@@ -261,6 +287,7 @@ def load_table(path: str | Path) -> LiftoffTable:
         left=_dir_from_doc(g["left"], k.size, f.size),
         right=_dir_from_doc(g["right"], k.size, f.size),
         model_version=doc["model_version"],
+        road_bank_rad=float(doc.get("road_bank_rad", 0.0)),
     )
 
 
@@ -423,23 +450,60 @@ def curvature_grid(
     return np.linspace(0.0, 1.0 / min_radius_m, intervals + 1)
 
 
+@overload
+def build_table(
+    trailer: Trailer,
+    *,
+    min_radius_m: float = ...,
+    intervals: int = ...,
+    fractions: int = ...,
+    road_bank_rad: float = ...,
+    banks_rad: None = None,
+) -> LiftoffTable: ...
+
+
+@overload
+def build_table(
+    trailer: Trailer,
+    *,
+    min_radius_m: float = ...,
+    intervals: int = ...,
+    fractions: int = ...,
+    road_bank_rad: float = ...,
+    banks_rad: Sequence[float],
+) -> BankedTable: ...
+
+
 def build_table(
     trailer: Trailer,
     *,
     min_radius_m: float = DEFAULT_MIN_RADIUS_M,
     intervals: int = DEFAULT_INTERVALS,
     fractions: int = DEFAULT_ACCEL_FRACTIONS,
-) -> LiftoffTable:
-    """Solve the model on the lookup grid for both directions (vectorised; ~10 ms)."""
+    road_bank_rad: float = 0.0,
+    banks_rad: Sequence[float] | None = None,
+) -> LiftoffTable | BankedTable:
+    """Solve the model on the lookup grid for both directions (vectorised; ~10 ms).
+
+    ``road_bank_rad`` solves one table on a banked road; ``banks_rad`` (a sequence of banks,
+    rad) gives a :class:`~liftoff_model.banked.BankedTable` over curvature x bank.
+    """
+    if banks_rad is not None:
+        from .banked import build_banked_table
+
+        return build_banked_table(
+            trailer, banks_rad, min_radius_m=min_radius_m, intervals=intervals, fractions=fractions
+        )
     if not min_radius_m > trailer.min_radius_m:
         raise ConfigError(
             f"min radius {min_radius_m:g} m: must exceed L/2 = {trailer.min_radius_m:g} m"
         )
+    road = None if road_bank_rad == 0.0 else Road(bank_rad=road_bank_rad)
     kappa = curvature_grid(min_radius_m, intervals)
     frac = np.linspace(0.0, MAX_ACCEL_FRACTION, fractions)
     tabs = []
     for side in (1, -1):
-        sol = solve_liftoff(trailer, curvature_per_m=kappa, direction=side)
+        sol = solve_liftoff(trailer, curvature_per_m=kappa, direction=side, road=road)
         a_lift = np.where(sol.converged, sol.lateral_accel_mps2, np.nan)
         acc = a_lift[:, None] * frac[None, :]
         kk = np.broadcast_to(kappa[:, None], acc.shape)
@@ -453,6 +517,7 @@ def build_table(
                 curvature_per_m=kk[ok],
                 direction=side,
                 roll_guess_rad=guess[ok],
+                road=road,
             )
             steady[ok] = np.where(st.status != Status.NOT_CONVERGED, st.roll_rad, np.nan)
         tabs.append(
@@ -466,4 +531,4 @@ def build_table(
                 steady,
             )
         )
-    return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1])
+    return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1], road_bank_rad=road_bank_rad)
