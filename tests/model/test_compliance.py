@@ -11,19 +11,35 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
-from scipy.optimize import fsolve
 
 from liftoff_model import Status, load_trailer, solve_liftoff, solve_steady
 from liftoff_model.compliance import extended_residuals
 from liftoff_model.equations import residuals
 from liftoff_model.extended import solve_liftoff_extended, solve_steady_extended
 from liftoff_model.road import Road, parse_angle, rigid_bank_ratio
-from liftoff_model.trailer import Trailer
+
+REPO = Path(__file__).resolve().parents[2]
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+# The independent single-plane models live with the fidelity benchmark (one copy).
+from benchmarks.fidelity import (  # noqa: E402
+    H_,
+    HR_,
+    PLANE_CASES,
+    T_,
+    W_,
+    plane_trailer,
+    single_plane_liftoff_g,
+    textbook_linear_g,
+)
 
 G = 9.80665
 THESIS = ("thesis-loaded", "thesis-unloaded", "thesis-partial", "thesis-hung-cargo")
@@ -62,84 +78,7 @@ def test_rigid_limit_residuals_and_steady(preset):
 
 
 # -- single roll plane ---------------------------------------------------------------------------
-def single_plane_liftoff_g(
-    track: float,
-    cg_height: float,
-    roll_centre_height: float,
-    weight: float,
-    k_tyre_side: float,
-    k_roll: float,
-    k_lat_side: float = math.inf,
-    lash: float = 0.0,
-) -> float:
-    """Independent single-roll-plane static-roll model at inner-wheel liftoff (a_y / g).
-
-    Plane (y outward, z up).  Tyre roll phi_t about the ground point under the axle centre:
-    at liftoff the outer tyre carries W, T sin(phi_t) = W / k_t.  The roll centre P is at
-    R(phi_t) (0, h_r); the CG at P + R(phi_t + phi_s) (0, h - h_r), shifted outward by the
-    lateral tyre deflection W (a/g) / (2 k_y).  Suspension: K_s (phi_s - lash) = moment of
-    gravity and the outward inertial force about P.  Liftoff: moment about the outer contact.
-    """
-    phi_t = math.asin(weight / (k_tyre_side * track)) if math.isfinite(k_tyre_side) else 0.0
-    hc = cg_height - roll_centre_height
-
-    def rot(phi: float, y: float, z: float) -> tuple[float, float]:
-        return y * math.cos(phi) + z * math.sin(phi), -y * math.sin(phi) + z * math.cos(phi)
-
-    def eqs(x: np.ndarray) -> list[float]:
-        ay, phi_s = float(x[0]), float(x[1])
-        py, pz = rot(phi_t, 0.0, roll_centre_height)
-        cy, cz = rot(phi_t + phi_s, 0.0, hc)
-        shift = 0.0 if math.isinf(k_lat_side) else weight * ay / (2.0 * k_lat_side)
-        spring = k_roll * (phi_s - lash) - weight * (cy + ay * cz)
-        contact_y = 0.5 * track * math.cos(phi_t)
-        lift = weight * (contact_y - (py + cy + shift)) - weight * ay * (pz + cz)
-        return [spring / (weight * track), lift / (weight * track)]
-
-    sol = fsolve(eqs, [0.5 * track / cg_height, 0.05], xtol=1e-12)
-    return float(sol[0])
-
-
-def textbook_linear_g(track, h, h_r, r_t, r_s, weight=1.0, k_lat_side=math.inf, lash=0.0):
-    """a_y/g = [T/2h - lash (1 - h_r/h)] / [1 + R_t + R_s (1 - h_r/h) + W/(k_y h)] (notes)."""
-    lat = 0.0 if math.isinf(k_lat_side) else weight / (2.0 * k_lat_side * h)
-    num = track / (2 * h) - lash * (1 - h_r / h)
-    return num / (1 + r_t + r_s * (1 - h_r / h) + lat)
-
-
-def plane_trailer(track, h, h_r, weight, k_tyre, k_roll, k_lat=math.inf, lash=0.0) -> Trailer:
-    """The 3-D model in its single-plane limit: d = 0, L = 2 km, box CG over the axle."""
-    big = 2000.0
-    return Trailer(
-        kingpin_to_roll_centre_m=big,
-        cg_long_m=big,
-        track_width_m=track,
-        cg_lat_m=0.0,
-        fifth_wheel_over_roll_centre_m=0.0,
-        roll_centre_over_undercarriage_cg_m=0.3,
-        cg_height_m=h - h_r,
-        roll_centre_height_m=h_r,
-        roll_stiffness_nm_per_rad=k_roll,
-        box_weight_n=weight,
-        undercarriage_weight_n=0.0,
-        box_inertia_kgm2=((1e4, 0.0, 0.0), (0.0, 1e5, 0.0), (0.0, 0.0, 1e5)),
-        undercarriage_inertia_kgm2=(1.0, 1.0, 1.0, 0.0),
-        tyre_vertical_stiffness_npm=k_tyre,
-        tyre_lateral_stiffness_npm=k_lat,
-        suspension_lash_rad=lash,
-    )
-
-
-# The notes' worked example: T = 1.83 m, h = 2.0 m, h_r = 0.75 m, R_t 0.063, R_s 0.067 rad/g.
-T_, H_, HR_, W_ = 1.83, 2.0, 0.75, 150e3
-K_T = 2 * (W_ * H_ / 0.063) / T_**2  # R_t = W h / K_t, K_t = k_t T^2 / 2
-K_S = W_ * (H_ - HR_) * (1 + 0.067) / 0.067  # R_s = W (h - h_r) / (K_s - W (h - h_r))
-CASES = [
-    ("rigid", math.inf, 1e9, math.inf, 0.0),
-    ("tyres+suspension", K_T, K_S, math.inf, 0.0),
-    ("+1 deg lash", K_T, K_S, math.inf, math.radians(1.0)),
-    ("+lateral tyre 1 MN/m", K_T, K_S, 1.0e6, 0.0),
-]
+CASES = PLANE_CASES
 
 
 @pytest.mark.parametrize(("label", "k_t", "k_s", "k_y", "lash"), CASES)
