@@ -17,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from liftoff_model import Status, load_trailer, solve_liftoff, solve_steady
@@ -171,3 +173,65 @@ def test_steady_roll_includes_tyre_roll_and_bank():
     assert_allclose(st.box_roll_road_rad, st.roll_rad + st.tyre_roll_rad, rtol=0.05, atol=2e-4)
     flat = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k)
     assert np.all(st.inner_wheel_load_n[1:] > flat.inner_wheel_load_n[1:])  # bank helps
+
+
+@given(
+    k_t=st.floats(5e5, 1e8),
+    k_y=st.floats(3e5, 1e8),
+    lash_deg=st.floats(0.0, 1.5),
+    bank_pct=st.floats(-4.0, 10.0),
+    radius=st.floats(20.0, 3000.0),
+    side=st.sampled_from([1, -1]),
+)
+@settings(max_examples=40)
+def test_property_compliance_only_lowers_liftoff(k_t, k_y, lash_deg, bank_pct, radius, side):
+    """Any tyre stiffness or lash converges and lies below the rigid trailer on the same road;
+    the inner tyre load is zero and the tyre roll matches the outer load."""
+    tr0 = load_trailer("thesis-partial")
+    tr = replace(
+        tr0,
+        tyre_vertical_stiffness_npm=k_t,
+        tyre_lateral_stiffness_npm=k_y,
+        suspension_lash_rad=math.radians(lash_deg),
+    )
+    road = Road(math.atan(bank_pct / 100))
+    r = np.array([radius])
+    soft = solve_liftoff_extended(tr, radius_m=r, direction=side, road=road)
+    rigid = solve_liftoff_extended(tr0, radius_m=r, direction=side, road=road)
+    assert soft.status[0] == Status.CONVERGED
+    assert soft.speed_mps[0] < rigid.speed_mps[0] * (1 + 1e-12)
+    res = extended_residuals(
+        tr, soft.roll_rad, soft.tyre_roll_rad, soft.shift_m, soft.lateral_accel_mps2,
+        soft.curvature_per_m, side, road,
+    )  # fmt: skip
+    assert abs(res.inner_load_n[0]) < 1e-6 * tr.total_weight_n
+    assert_allclose(tr.track_width_m * np.sin(soft.tyre_roll_rad), res.outer_load_n / k_t)
+
+
+def test_mirror_symmetry_with_offsets_bank_and_tyres():
+    """A right turn = the mirror image's left turn (asymmetric load, tank offset, bank)."""
+    from liftoff_model.liquid import Tank
+
+    tr = replace(
+        load_trailer("van-loaded-real-tyres"),
+        cg_lat_m=0.05,
+        tanks=(Tank(6.0, 0.1, 1.0, 1.0, 0.8, 6.0, 0.5, 4e4, 2),),
+    )
+    road = Road(parse_angle("5%"), parse_angle("3%"))
+    r = np.array([40.0, 400.0])
+    a = solve_liftoff_extended(tr, radius_m=r, direction=-1, road=road)
+    b = solve_liftoff_extended(tr.mirrored(), radius_m=r, direction=1, road=road)
+    assert_allclose(a.speed_mps, b.speed_mps, rtol=1e-12)
+    assert_allclose(a.tyre_roll_rad, b.tyre_roll_rad, rtol=1e-12)
+    assert_allclose(a.shift_m, -b.shift_m, rtol=1e-12)
+
+
+def test_grade_is_a_small_symmetric_effect():
+    tr = load_trailer("van-loaded-real-tyres")
+    r = np.array([100.0])
+    flat = solve_liftoff_extended(tr, radius_m=r)
+    up = [
+        solve_liftoff_extended(tr, radius_m=r, direction=s, road=Road(0.0, 0.06)) for s in (1, -1)
+    ]
+    assert_allclose(up[0].speed_mps, up[1].speed_mps, rtol=1e-12)
+    assert abs(up[0].speed_mps[0] / flat.speed_mps[0] - 1) < 0.01

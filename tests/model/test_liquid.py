@@ -136,3 +136,30 @@ def test_partial_fill_lowers_liftoff(fill):
         frozen = solve_liftoff_extended(rigid_counterpart(tr), radius_m=radii, direction=side)
         assert np.all(liquid.status == Status.CONVERGED)
         assert np.all(liquid.speed_mps < frozen.speed_mps)
+
+
+@pytest.mark.parametrize(("fill", "notes_change"), [(0.5, -0.21), (0.7, -0.13), (0.9, -0.045)])
+def test_single_plane_liquid_acts_at_the_tank_axis(fill, notes_change):
+    """Metacentre of a circular tank: in a rigid single plane the liquid acts at the axis.
+
+    Liftoff a/g = T / (2 h_axis) (the CG shift d sin(beta) exactly cancels the drop d cos(beta)
+    for tan(beta) = a/g); frozen: T / (2 (h_axis - d)).  Notes: R = 1 m, axis 2.0 m up:
+    -21 % / -13 % / -4.5 % at 50/70/90 % fill.  Tolerance 1e-4 relative on the ratio (L = 2 km).
+    """
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    from benchmarks.fidelity import plane_trailer
+
+    track, h_axis = 1.83, 2.0
+    tr = plane_trailer(track, h_axis, 0.75, 1.0, math.inf, 1e12)  # stiff suspension, no box
+    w = 1000.0 * 9.80665 * fill * math.pi * 10.0
+    tr = replace(tr, tanks=(Tank(2000.0, 0.0, h_axis - 0.75, 1.0, 1.0, 10.0, fill, w),))
+    k0 = np.array([0.0])
+    liquid = solve_liftoff_extended(tr, curvature_per_m=k0).lateral_accel_mps2[0]
+    frozen = solve_liftoff_extended(rigid_counterpart(tr), curvature_per_m=k0).lateral_accel_mps2[0]
+    assert_allclose(liquid / 9.80665, track / (2 * h_axis), rtol=1e-4)
+    change = liquid / frozen - 1
+    assert_allclose(change, -circle_cg_distance(1.0, fill) / h_axis, rtol=1e-3)
+    assert_allclose(change, notes_change, atol=0.005)
