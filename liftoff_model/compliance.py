@@ -204,11 +204,15 @@ def extended_residuals(
         for x_k in tank.compartment_long_pos_m():
             r_s = _apply(box_ops, (-x_k, tank.lat_pos_m, tank.axis_height_m))
             o_l, o_v = 0.0 * w2, -tank.rest_cg_depth_m + 0.0 * w2
-            for _ in range(_FIXED_POINT_ITERATIONS):
+            for _ in range(_FIXED_POINT_ITERATIONS):  # contraction ~ omega^2 d / g
                 r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
                 a_e = acc(r_e)
                 f = tuple(grav[i] - a_e[i] for i in range(3))
-                o_l, o_v = liquid_cg_offset(tank, _dot(f, u2), _dot(f, u3))
+                n_l, n_v = liquid_cg_offset(tank, _dot(f, u2), _dot(f, u3))
+                change = np.max(np.abs(n_l - o_l) + np.abs(n_v - o_v))
+                o_l, o_v = n_l, n_v
+                if change <= 1e-16 * tank.semi_axis_vert_m:
+                    break
             r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
             tank_term = load(r_e, m_k)
             for i in range(3):
