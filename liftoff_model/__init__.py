@@ -11,6 +11,14 @@ __version__ = "0.1.0"
 MODEL_VERSION = "li2001-newton/1"
 
 from .config import DEFAULT_PRESET, PRESETS, ConfigError, load_trailer  # noqa: E402
+from .extended import (  # noqa: E402
+    ExtendedLiftoff,
+    ExtendedSteady,
+    solve_liftoff_extended,
+    solve_steady_extended,
+)
+from .liquid import Tank  # noqa: E402
+from .road import Road, parse_angle  # noqa: E402
 from .solve import (  # noqa: E402
     CargoSwing,
     LiftoffPoint,
@@ -31,20 +39,27 @@ __all__ = [
     "PRESETS",
     "CargoSwing",
     "ConfigError",
+    "ExtendedLiftoff",
+    "ExtendedSteady",
     "HungCargo",
     "LiftoffLookup",
     "LiftoffPoint",
     "LiftoffSolution",
     "LiftoffTable",
+    "Road",
     "Status",
     "SteadyState",
+    "Tank",
     "Trailer",
     "__version__",
     "build_table",
     "liftoff",
     "load_table",
     "load_trailer",
+    "parse_angle",
     "solve_liftoff",
+    "solve_liftoff_extended",
     "solve_steady",
+    "solve_steady_extended",
     "steady_roll",
 ]
