@@ -172,7 +172,9 @@ def rigid_limit_error(radii: np.ndarray | None = None) -> dict[str, float]:
             ref = solve_liftoff(tr, radius_m=r, direction=side)
             ext = solve_liftoff_extended(tr, radius_m=r, direction=side)
             worst_v = max(worst_v, float(np.max(np.abs(ext.speed_mps / ref.speed_mps - 1))))
-            worst_psi = max(worst_psi, float(np.max(np.abs(ext.roll_rad / ref.roll_rad - 1))))
+            worst_psi = max(
+                worst_psi, float(np.max(np.abs(ext.suspension_roll_rad / ref.roll_rad - 1)))
+            )
     return {"speed": worst_v, "roll": worst_psi}
 
 

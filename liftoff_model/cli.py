@@ -148,13 +148,19 @@ def _radii(args: argparse.Namespace, trailer: Trailer) -> np.ndarray | None:
 def _text(rows: list[dict[str, Any]], trailer: Trailer) -> str:
     out = io.StringIO()
     out.write(f"# liftoff-table {__version__}, model {MODEL_VERSION}; trailer: {trailer.name}\n")
-    out.write("# outward roll of the cargo box about the A-P axis; lateral accel of the axle\n")
+    banked = any("road_bank_deg" in r for r in rows)
+    if trailer.idealised and not banked:
+        out.write("# outward roll of the cargo box about the A-P axis; lateral accel of the axle\n")
+    else:
+        out.write(
+            "# extended model: outward roll of the cargo box relative to gravity (tyre +\n"
+            "# suspension roll - bank); lateral accel of the axle\n"
+        )
     cargo = any("cargos" in r for r in rows)
     head = (
         f"{'radius_m':>10} {'dir':>5} {'v_m/s':>9} {'v_km/h':>8} {'roll_deg':>9} "
         f"{'a_g':>7} {'status':>10}"
     )
-    banked = any("road_bank_deg" in r for r in rows)
     if banked:
         head += f" {'bank_deg':>8}"
     if cargo:

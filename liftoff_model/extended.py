@@ -66,8 +66,8 @@ class ExtendedLiftoff:
     """Liftoff speed (m/s); inf on a straight road or with NO_LIFTOFF."""
     lateral_accel_mps2: np.ndarray
     """``v^2 / R`` at liftoff (m/s^2)."""
-    roll_rad: np.ndarray
-    """Suspension roll ``psi`` of the box about the A-P axis at liftoff (rad)."""
+    suspension_roll_rad: np.ndarray
+    """Suspension roll ``psi`` of the box about the A-P axis at liftoff (rad), the thesis's."""
     tyre_roll_rad: np.ndarray
     """Tyre roll ``phi_t`` of the whole trailer at liftoff (rad)."""
     shift_m: np.ndarray
@@ -89,7 +89,7 @@ class ExtendedLiftoff:
 class ExtendedSteady:
     """Steady turn below liftoff in the extended model."""
 
-    roll_rad: np.ndarray
+    suspension_roll_rad: np.ndarray
     """Suspension roll ``psi`` about the A-P axis (rad)."""
     tyre_roll_rad: np.ndarray
     """Tyre roll ``phi_t`` (rad)."""
@@ -233,7 +233,7 @@ def solve_liftoff_extended(
         road=road,
         speed_mps=speed.reshape(shape),
         lateral_accel_mps2=a.reshape(shape),
-        roll_rad=out["psi"].reshape(shape),
+        suspension_roll_rad=out["psi"].reshape(shape),
         tyre_roll_rad=out["phi"].reshape(shape),
         shift_m=out["y"].reshape(shape),
         box_roll_road_rad=out["road"].reshape(shape),
@@ -289,7 +289,7 @@ def solve_steady_extended(
         return np.where(nan, np.nan, v).reshape(shape)
 
     return ExtendedSteady(
-        roll_rad=out(x[0]),
+        suspension_roll_rad=out(x[0]),
         tyre_roll_rad=out(x[1]),
         box_roll_road_rad=out(rr),
         box_roll_gravity_rad=out(rg),

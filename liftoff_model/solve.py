@@ -305,7 +305,8 @@ def solve_liftoff(
 
     A trailer beyond the thesis's idealisation (compliant tyres, lash, liquid tanks) or a
     banked road is solved by :func:`liftoff_model.extended.solve_liftoff_extended`; then
-    ``roll_rad`` is the suspension roll about the A-P axis and the hung-cargo angles are nan.
+    ``roll_rad`` is then the box roll relative to gravity (what an IMU reads: tyre roll +
+    suspension roll - bank) and the hung-cargo angles are nan.
 
     Parameters
     ----------
@@ -318,13 +319,14 @@ def solve_liftoff(
         ``"left"`` (+1) or ``"right"`` (-1); both are computed, never mirrored.
     road
         Bank and grade (:class:`~liftoff_model.road.Road`); ``None`` = flat, the thesis.
+        Giving a road (even a flat one) selects the extended model.
 
     Returns
     -------
     LiftoffSolution
     """
     side = _direction_sign(direction)
-    if not trailer.idealised or (road is not None and not road.flat):
+    if not trailer.idealised or road is not None:
         return _extended_solution(trailer, radius_m, curvature_per_m, side, road)
     if (radius_m is None) == (curvature_per_m is None):
         raise ValueError("give exactly one of radius_m and curvature_per_m")
@@ -426,7 +428,7 @@ def _extended_solution(
         curvature_per_m=ext.curvature_per_m,
         direction=side,
         speed_mps=ext.speed_mps,
-        roll_rad=ext.roll_rad,
+        roll_rad=ext.box_roll_gravity_rad,
         lateral_accel_mps2=ext.lateral_accel_mps2,
         status=ext.status,
         iterations=ext.iterations,
@@ -461,7 +463,8 @@ class SteadyState:
     """Steady turn below liftoff: roll from (3.20), inner-wheel load from (3.19)."""
 
     roll_rad: np.ndarray
-    """Outward roll of the cargo box (rad)."""
+    """Outward roll of the cargo box (rad): ``psi`` of (3.20) for the thesis's idealisation;
+    relative to gravity (tyre + suspension roll - bank, the IMU's) in the extended model."""
     inner_wheel_load_n: np.ndarray
     """Vertical load on the inner wheels (N); zero at liftoff, negative beyond it."""
     status: np.ndarray
@@ -504,11 +507,12 @@ def solve_steady(
     roll_guess_rad
         Optional starting roll for Newton's method (rad).
     road
-        Bank and grade; ``None`` = flat.  With it, or with a trailer beyond the thesis's
-        idealisation, the extended model solves (tyre roll and both box rolls filled in).
+        Bank and grade; ``None`` = flat.  With a road (even a flat one), or with a trailer
+        beyond the thesis's idealisation, the extended model solves (tyre roll and both box
+        rolls filled in, ``roll_rad`` relative to gravity).
     """
     side = _direction_sign(direction)
-    if not trailer.idealised or (road is not None and not road.flat):
+    if not trailer.idealised or road is not None:
         from .extended import solve_steady_extended
 
         ext = solve_steady_extended(
@@ -520,7 +524,7 @@ def solve_steady(
             roll_guess_rad=roll_guess_rad,
         )
         return SteadyState(
-            ext.roll_rad,
+            ext.box_roll_gravity_rad,
             ext.inner_wheel_load_n,
             ext.status,
             ext.tyre_roll_rad,

@@ -457,7 +457,7 @@ def build_table(
     min_radius_m: float = ...,
     intervals: int = ...,
     fractions: int = ...,
-    road_bank_rad: float = ...,
+    road_bank_rad: float | None = ...,
     banks_rad: None = None,
 ) -> LiftoffTable: ...
 
@@ -469,7 +469,7 @@ def build_table(
     min_radius_m: float = ...,
     intervals: int = ...,
     fractions: int = ...,
-    road_bank_rad: float = ...,
+    road_bank_rad: float | None = ...,
     banks_rad: Sequence[float],
 ) -> BankedTable: ...
 
@@ -480,13 +480,14 @@ def build_table(
     min_radius_m: float = DEFAULT_MIN_RADIUS_M,
     intervals: int = DEFAULT_INTERVALS,
     fractions: int = DEFAULT_ACCEL_FRACTIONS,
-    road_bank_rad: float = 0.0,
+    road_bank_rad: float | None = None,
     banks_rad: Sequence[float] | None = None,
 ) -> LiftoffTable | BankedTable:
     """Solve the model on the lookup grid for both directions (vectorised; ~10 ms).
 
-    ``road_bank_rad`` solves one table on a banked road; ``banks_rad`` (a sequence of banks,
-    rad) gives a :class:`~liftoff_model.banked.BankedTable` over curvature x bank.
+    ``road_bank_rad`` solves one table on a banked road with the extended model (roll
+    relative to gravity; ``0.0`` too, so that banks compare); ``banks_rad`` (a sequence of
+    banks, rad) gives a :class:`~liftoff_model.banked.BankedTable` over curvature x bank.
     """
     if banks_rad is not None:
         from .banked import build_banked_table
@@ -498,7 +499,7 @@ def build_table(
         raise ConfigError(
             f"min radius {min_radius_m:g} m: must exceed L/2 = {trailer.min_radius_m:g} m"
         )
-    road = None if road_bank_rad == 0.0 else Road(bank_rad=road_bank_rad)
+    road = None if road_bank_rad is None else Road(bank_rad=road_bank_rad)
     kappa = curvature_grid(min_radius_m, intervals)
     frac = np.linspace(0.0, MAX_ACCEL_FRACTION, fractions)
     tabs = []
@@ -531,4 +532,5 @@ def build_table(
                 steady,
             )
         )
-    return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1], road_bank_rad=road_bank_rad)
+    bank = 0.0 if road_bank_rad is None else road_bank_rad
+    return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1], road_bank_rad=bank)

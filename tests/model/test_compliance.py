@@ -58,7 +58,8 @@ def test_rigid_limit_equals_thesis(preset, side):
     ext = solve_liftoff_extended(tr, radius_m=RADII, direction=side)
     assert np.all(ext.status == Status.CONVERGED)
     assert_allclose(ext.speed_mps, ref.speed_mps, rtol=1e-9)
-    assert_allclose(ext.roll_rad, ref.roll_rad, rtol=1e-9)
+    assert_allclose(ext.suspension_roll_rad, ref.roll_rad, rtol=1e-9)
+    assert_allclose(ext.box_roll_road_rad, ext.box_roll_gravity_rad, rtol=0, atol=1e-15)
     assert_allclose(ext.lateral_accel_mps2, ref.lateral_accel_mps2, rtol=1e-9)
     assert np.all(ext.tyre_roll_rad == 0.0) and np.all(ext.shift_m == 0.0)
 
@@ -75,7 +76,7 @@ def test_rigid_limit_residuals_and_steady(preset):
         assert_allclose(r1.lift, r0.lift, rtol=0, atol=1e-12 * scale)
         s0 = solve_steady(tr, lateral_accel_mps2=a, curvature_per_m=k, direction=side)
         s1 = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k, direction=side)
-        assert_allclose(s1.roll_rad, s0.roll_rad, rtol=1e-9, atol=1e-12)
+        assert_allclose(s1.suspension_roll_rad, s0.roll_rad, rtol=1e-9, atol=1e-12)
         assert_allclose(s1.inner_wheel_load_n, s0.inner_wheel_load_n, rtol=1e-9)
 
 
@@ -150,7 +151,7 @@ def test_compliance_lowers_liftoff_and_adds_tyre_roll(side):
     # At liftoff the outer tyres carry the whole rear load N: T sin(phi_t) = N / k_t.
     res = extended_residuals(
         tr,
-        soft.roll_rad,
+        soft.suspension_roll_rad,
         soft.tyre_roll_rad,
         soft.shift_m,
         soft.lateral_accel_mps2,
@@ -170,7 +171,9 @@ def test_steady_roll_includes_tyre_roll_and_bank():
     assert np.all(st.converged)
     assert_allclose(st.box_roll_gravity_rad, st.box_roll_road_rad - b, atol=1e-12)
     # Box roll relative to the road ~ suspension roll + tyre roll (axes inclined: a few %).
-    assert_allclose(st.box_roll_road_rad, st.roll_rad + st.tyre_roll_rad, rtol=0.05, atol=2e-4)
+    assert_allclose(
+        st.box_roll_road_rad, st.suspension_roll_rad + st.tyre_roll_rad, rtol=0.05, atol=2e-4
+    )
     flat = solve_steady_extended(tr, lateral_accel_mps2=a, curvature_per_m=k)
     assert np.all(st.inner_wheel_load_n[1:] > flat.inner_wheel_load_n[1:])  # bank helps
 
@@ -201,7 +204,7 @@ def test_property_compliance_only_lowers_liftoff(k_t, k_y, lash_deg, bank_pct, r
     assert soft.status[0] == Status.CONVERGED
     assert soft.speed_mps[0] < rigid.speed_mps[0] * (1 + 1e-12)
     res = extended_residuals(
-        tr, soft.roll_rad, soft.tyre_roll_rad, soft.shift_m, soft.lateral_accel_mps2,
+        tr, soft.suspension_roll_rad, soft.tyre_roll_rad, soft.shift_m, soft.lateral_accel_mps2,
         soft.curvature_per_m, side, road,
     )  # fmt: skip
     assert abs(res.inner_load_n[0]) < 1e-6 * tr.total_weight_n
