@@ -273,11 +273,30 @@ def solve_steady_extended(
     )
     status = rigid.status.astype(np.int8).copy()
     usable = (status == Status.CONVERGED) | (status == Status.LIFTED)
-    psi0 = np.where(usable, rigid.roll_rad, 0.0) + trailer.lash_rad * (a > 0)
+    base = np.where(usable, rigid.roll_rad, 0.0)
     zeros = np.zeros(a.shape)
-    x, done, _ = _newton(trailer, [psi0, zeros, zeros.copy()], k, side, road, a)
+    # With lash the box rests on the outward stop in a turn (psi > lash); where that branch
+    # does not exist yet (an inboard offset holds the box on the inward stop), retry there.
+    x, done, _ = _newton(
+        trailer, [base + trailer.lash_rad * (a > 0), zeros, zeros.copy()], k, side, road, a
+    )
     eqs, res = _equations(trailer, x, k, side, road, a)
     good = done & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
+    if trailer.lash_rad > 0 and not good.all():
+        bad = ~good
+        xb, db, _ = _newton(
+            trailer,
+            [base[bad] - trailer.lash_rad, zeros[bad], zeros[bad].copy()],
+            k[bad],
+            side,
+            road,
+            a[bad],
+        )
+        for i in range(3):
+            x[i][bad] = xb[i]
+        done[bad] = db
+        eqs, res = _equations(trailer, x, k, side, road, a)
+        good = done & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
     load = np.real(res.inner_load_n)
     new = np.where(good, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
     new[good & (load < 0)] = Status.LIFTED

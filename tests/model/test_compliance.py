@@ -238,3 +238,14 @@ def test_grade_is_a_small_symmetric_effect():
     ]
     assert_allclose(up[0].speed_mps, up[1].speed_mps, rtol=1e-12)
     assert abs(up[0].speed_mps[0] / flat.speed_mps[0] - 1) < 0.01
+
+
+def test_lash_with_offset_snaps_to_the_outward_stop():
+    """Lash and a left CG offset: at rest the box leans on the left stop; in a left turn it
+    snaps across the dead band to the outward stop; every point converges."""
+    tr = load_trailer("thesis-loaded", ["suspension_lash=1 deg", "t=3 in", "k_t=3.6e6 N/m"])
+    a = np.linspace(0.0, 3.0, 7)
+    st = solve_steady(tr, lateral_accel_mps2=a, curvature_per_m=0.01, direction="left")
+    assert np.all(st.status == Status.CONVERGED)
+    assert st.roll_rad[0] < 0 < st.roll_rad[-1]
+    assert np.all(np.diff(st.roll_rad) > 0)
