@@ -64,6 +64,10 @@ def run(n_radii: int = 10_000, preset: str = "thesis-loaded") -> dict[str, float
     t_table = _best(lambda: build_table(trailer), 7)
     t_table_hung = _best(lambda: build_table(load_trailer("thesis-hung-cargo")), 3)
     samples = [_best(lambda: build_table(trailer), 1) for _ in range(9)]
+    # Beyond the rigid idealisation (liftoff_model.extended): compliant tyres, a liquid tank.
+    van, tanker = load_trailer("van-loaded-real-tyres"), load_trailer("tanker-partial")
+    t_table_van = _best(lambda: build_table(van), 3)
+    t_table_tanker = _best(lambda: build_table(tanker), 1)
     return {
         "radii_x_directions": 2 * n_radii,
         "ours_s": t_ours,
@@ -73,6 +77,8 @@ def run(n_radii: int = 10_000, preset: str = "thesis-loaded") -> dict[str, float
         "default_table_build_ms": 1e3 * t_table,
         "default_table_build_median_ms": 1e3 * statistics.median(samples),
         "hung_cargo_table_build_ms": 1e3 * t_table_hung,
+        "real_tyres_table_build_ms": 1e3 * t_table_van,
+        "tanker_table_build_ms": 1e3 * t_table_tanker,
     }
 
 
@@ -94,6 +100,10 @@ def main() -> None:
         f"default node table build {res['default_table_build_ms']:.1f} ms best, "
         f"{res['default_table_build_median_ms']:.1f} ms median (target < 100 ms); "
         f"hung-cargo preset {res['hung_cargo_table_build_ms']:.1f} ms"
+    )
+    print(
+        f"extended model tables: van-loaded-real-tyres {res['real_tyres_table_build_ms']:.0f} ms, "
+        f"tanker-partial {res['tanker_table_build_ms']:.0f} ms"
     )
 
 
