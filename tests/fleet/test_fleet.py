@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from fleet_helpers import GARBAGE, TRAILER_MAP, TRUNCATED, local_client, make_drive_dir
+from fleet_helpers import BAGS, GARBAGE, TRAILER_MAP, TRUNCATED, local_client, make_drive_dir
 
 from liftoff_warning.fleet import metrics
 from liftoff_warning.fleet.cli import main, prepare, run_fleet
@@ -226,8 +226,20 @@ def test_console_script_no_traceback(tmp_path) -> None:
     assert p.stderr.count("\n") == 1 and "no drive found" in p.stderr
 
 
-def test_no_rclpy_in_this_process() -> None:
-    assert "rclpy" not in sys.modules
+def test_the_fleet_path_imports_no_rclpy() -> None:
+    """A fresh interpreter running one drive through the fleet's task code loads no rclpy
+    (the test process itself may have it: the ROS layer's tests import it)."""
+    code = (
+        "import sys\n"
+        "from liftoff_warning.fleet import adapter, cli, tasks\n"
+        "from liftoff_warning.replay import replay_offline\n"
+        "from liftoff_warning.service import load_liftoff_table\n"
+        f"replay_offline({str(BAGS / 'roundabout-loaded-left.mcap')!r}, "
+        "load_liftoff_table('thesis-loaded').table, keep_series=False)\n"
+        "assert 'rclpy' not in sys.modules, sorted(m for m in sys.modules if 'rcl' in m)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
 
 
 # -- metrics (pure) ----------------------------------------------------------------------
