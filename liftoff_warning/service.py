@@ -12,15 +12,28 @@ import enum
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from liftoff_model import PRESETS, ConfigError, build_table, load_table
+from liftoff_model import PRESETS, ConfigError, build_table, liftoff, load_table
 from liftoff_model import load_trailer as _load_trailer
 from liftoff_model.table import LiftoffTable
+from liftoff_model.trailer import Trailer
+from liftoff_warning.calibration import (
+    CalibrationEstimate,
+    CalibrationParams,
+    CalibrationState,
+    Segment,
+    SegmentDetector,
+    SegmentParams,
+    estimate,
+)
+from liftoff_warning.calibration.store import CalibrationStore, trailer_fingerprint
 from liftoff_warning.monitor import Evaluation, Level, LiftoffMonitor
 from liftoff_warning.reasons import InputFault, Reason
 
 __all__ = [
+    "CalibrationMode",
+    "CalibrationService",
     "CheckClock",
     "DiagLevel",
     "InputHealth",
@@ -215,3 +228,146 @@ def monitor_health(ev: Evaluation | None) -> tuple[DiagLevel, str]:
     if ev.reason_code & Reason.WAITING_FOR_INPUT:
         return DiagLevel.STALE, text
     return DiagLevel.ERROR, text
+
+
+# -- online calibration (issue 11) -----------------------------------------------------
+class CalibrationMode(enum.Enum):
+    """The node parameter ``calibration``."""
+
+    OFF = "off"
+    ADVISE = "advise"
+    APPLY = "apply"
+
+    @classmethod
+    def parse(cls, raw: str) -> CalibrationMode:
+        try:
+            return cls(str(raw).strip().lower())
+        except ValueError:
+            raise ConfigError(
+                f"calibration = {raw!r}: expected one of off, advise, apply"
+            ) from None
+
+
+#: Half-width ratio needed before a *higher* liftoff speed than the applied one is applied.
+APPLY_HIGHER_RATIO = 0.025
+#: An estimate is re-applied only when a figure moved by more than this ratio.
+REAPPLY_RATIO = 0.005
+
+
+class CalibrationService:
+    """Segments, fit, store and the apply rule: one object, called by node and replay alike.
+
+    ``on_evaluation(ev)`` per monitor evaluation (cheap: bin sums); it returns a new
+    :class:`~liftoff_warning.calibration.CalibrationEstimate` when a segment finished or a
+    long stop reset the learning, else ``None``.  In ``apply`` mode ``table_to_apply`` then
+    holds the table the caller swaps into the monitor (``monitor.set_table``).
+
+    Applying is conservative: an estimate with a lower liftoff speed (at every radius and
+    direction of the figures) than the applied trailer is applied as soon as it is confident
+    (or a mismatch); otherwise only once every interval half-width is <= 2.5 %.
+    """
+
+    def __init__(
+        self,
+        configured: Trailer,
+        mode: CalibrationMode = CalibrationMode.OFF,
+        *,
+        trailer_id: str = "",
+        store_path: str | None = None,
+        params: CalibrationParams | None = None,
+        segment_params: SegmentParams | None = None,
+    ) -> None:
+        self.configured = configured
+        self.mode = mode
+        self.trailer_id = trailer_id or configured.name
+        self.params = params or CalibrationParams()
+        self.params.validate()
+        self.detector = SegmentDetector(segment_params)
+        self.store = CalibrationStore(store_path)
+        self._fp = trailer_fingerprint(configured)
+        self.segments: list[Segment] = self.store.load(self.trailer_id, self._fp)
+        self.applied: Trailer | None = None
+        self.table_to_apply: LiftoffTable | None = None
+        self.resets = 0
+        self.estimate: CalibrationEstimate | None = None
+        if self.segments and mode != CalibrationMode.OFF:
+            self._refit()
+
+    @property
+    def enabled(self) -> bool:
+        return self.mode != CalibrationMode.OFF
+
+    def on_evaluation(self, ev: Evaluation) -> CalibrationEstimate | None:
+        if self.mode is CalibrationMode.OFF:
+            return None
+        segs, stopped = self.detector.add(ev)
+        if stopped:
+            self.reset(f"stop of at least {self.detector.params.forget_after_stop_s:g} s (reload?)")
+            return self.estimate
+        if not segs:
+            return None
+        self.segments += segs
+        self.store.save(self.trailer_id, self._fp, self.segments)
+        return self._refit()
+
+    def finish(self) -> CalibrationEstimate | None:
+        """End of the data (offline): close an open segment."""
+        if self.mode is CalibrationMode.OFF:
+            return None
+        segs = self.detector.flush()
+        if not segs:
+            return None
+        self.segments += segs
+        self.store.save(self.trailer_id, self._fp, self.segments)
+        return self._refit()
+
+    def reset(self, why: str) -> None:
+        self.segments = []
+        self.resets += 1
+        self.store.save(self.trailer_id, self._fp, [])
+        self.estimate = estimate(self.configured, [], self.params)
+        self.estimate = replace(self.estimate, notes=(*self.estimate.notes, f"reset: {why}"))
+        if self.applied is not None and self.mode is CalibrationMode.APPLY:
+            self.applied = None
+            self.table_to_apply = build_table(self.configured)
+
+    def _refit(self) -> CalibrationEstimate:
+        est = estimate(self.configured, self.segments, self.params)
+        self.estimate = est
+        if self.mode is CalibrationMode.APPLY:
+            self._maybe_apply(est)
+        return est
+
+    def _maybe_apply(self, est: CalibrationEstimate) -> None:
+        if est.state == CalibrationState.LEARNING:
+            return
+        current = [f.configured_mps for f in est.figures]
+        if self.applied is not None:
+            current = [
+                liftoff(self.applied, f.radius_m, f.direction).speed_mps for f in est.figures
+            ]
+        new = [f.speed_mps for f in est.figures]
+        if max(abs(n / c - 1.0) for n, c in zip(new, current, strict=True)) <= REAPPLY_RATIO:
+            return
+        lower = all(n <= c for n, c in zip(new, current, strict=True))
+        if lower or est.max_half_width_ratio <= APPLY_HIGHER_RATIO:
+            self.applied = est.trailer
+            self.table_to_apply = build_table(est.trailer)
+
+    def take_table(self) -> LiftoffTable | None:
+        """The table to swap in now (once), or None."""
+        t, self.table_to_apply = self.table_to_apply, None
+        return t
+
+    def mismatch_note(self) -> str:
+        """Text for the warning reason and diagnostics while the estimate is a mismatch."""
+        est = self.estimate
+        if est is None or est.state != CalibrationState.MISMATCH:
+            return ""
+        f = min(est.figures, key=lambda x: x.speed_mps / x.configured_mps)
+        where = "left" if f.direction > 0 else "right"
+        return (
+            f"calibration mismatch: learned liftoff speed at R = {f.radius_m:g} m {where} "
+            f"{f.speed_mps:.1f} m/s [{f.low_mps:.1f}, {f.high_mps:.1f}] vs configured "
+            f"{f.configured_mps:.1f} m/s" + (" (applied)" if self.applied is not None else "")
+        )

@@ -1,0 +1,208 @@
+"""Proof of the online calibration (issue 11) on MuJoCo plant drives.
+
+Run: ``.venv/bin/python -m benchmarks.calibration [--quick]``
+
+Each load case is a trailer the configuration (``thesis-loaded``) does not know; the plant
+(:func:`liftoff_sim.plant.simulate_plant`, realistic tyres) drives ~5 minutes of ordinary
+mixed driving (alternating left and right curves of 150-600 m at 0.45-0.65 of the true
+liftoff lateral acceleration, straights with speed changes between them, a stop at the
+start); its speed and IMU samples go through the monitor and the calibration exactly as
+in the node.  The truth is the plant's quasi-static liftoff speed at R = 100 m
+(:func:`quasi_static_liftoff_speed`, realistic tyres).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+import liftoff_model as lm
+from liftoff_model.trailer import Trailer
+from liftoff_sim.plant import (
+    DriveInput,
+    PlantConfig,
+    plant_sensor_samples,
+    quasi_static_liftoff_speed,
+    simulate_plant,
+)
+from liftoff_sim.sensors import roll_from_quaternion
+from liftoff_warning.calibration import CalibrationParams, CalibrationState, trailer_with
+from liftoff_warning.monitor import Evaluation, LiftoffMonitor
+from liftoff_warning.service import CalibrationMode, CalibrationService
+
+CONFIGURED = "thesis-loaded"
+
+
+@dataclass(frozen=True)
+class LoadCase:
+    name: str
+    dh_m: float = 0.0
+    weight_factor: float = 1.0
+    cg_lat_m: float = 0.0
+
+    def trailer(self, base: Trailer) -> Trailer:
+        w = base.box_weight_n * self.weight_factor
+        tr = trailer_with(base, base.cg_height_m + self.dh_m, self.cg_lat_m, w)
+        return lm.config.with_values(tr, name=f"true {self.name}")
+
+
+CASES = (
+    LoadCase("cg+0.3m", dh_m=0.3),
+    LoadCase("cg+0.8m", dh_m=0.8),
+    LoadCase("weight60%", weight_factor=0.6),
+    LoadCase("weight120%", weight_factor=1.2),
+    LoadCase("offset+0.1m", cg_lat_m=0.1),
+)
+
+
+def mixed_drive(
+    true: Trailer,
+    n_curves: int = 10,
+    seed: int = 0,
+    accel_ratio: tuple[float, float] = (0.45, 0.65),
+) -> DriveInput:
+    """Alternating curves and straights at ordinary severity for ``true``."""
+    rng = np.random.default_rng(seed)
+    ds = 1.0
+    kap: list[float] = []
+    vel: list[float] = []
+    v_prev = 0.0
+    clo = 40.0
+    for i in range(n_curves):
+        radius = float(rng.uniform(150.0, 600.0))
+        side = 1 if i % 2 == 0 else -1
+        a_lift = lm.liftoff(true, radius, "left" if side > 0 else "right").lateral_accel_mps2
+        ratio = float(rng.uniform(*accel_ratio))
+        v = min(math.sqrt(ratio * a_lift * radius), 27.0)
+        straight = max(150.0, abs(v * v - v_prev * v_prev) / (2 * 0.8) + 80.0)
+        ns = int(straight / ds)
+        ramp = np.sqrt(
+            np.clip(np.linspace(v_prev**2, v * v, max(1, int((straight - 60.0) / ds))), 0, None)
+        )
+        vs = np.concatenate([ramp, np.full(ns - ramp.size, v)])
+        kap += [0.0] * ns
+        vel += vs.tolist()
+        arc_len = float(rng.uniform(10.0, 16.0)) * v  # 10-16 s in the curve
+        nc = int(clo / ds)
+        kap += list(np.linspace(0, side / radius, nc))
+        kap += [side / radius] * int(arc_len / ds)
+        kap += list(np.linspace(side / radius, 0, nc))
+        vel += [v] * (2 * nc + int(arc_len / ds))
+        v_prev = v
+    nend = 200
+    kap += [0.0] * nend
+    vel += list(np.linspace(v_prev, v_prev * 0.9, nend))
+    s = np.arange(len(kap)) * ds
+    k_arr, v_arr = np.array(kap), np.maximum(np.array(vel), 0.5)
+    t_of_s = np.concatenate([[0.0], np.cumsum(ds / v_arr[:-1])])
+
+    def curvature(x: np.ndarray) -> np.ndarray:
+        return np.interp(x, s, k_arr)
+
+    def speed(t: np.ndarray) -> np.ndarray:
+        return np.interp(t, t_of_s, v_arr)
+
+    return DriveInput(curvature, speed, float(t_of_s[-1]))
+
+
+def evaluations(
+    true: Trailer, drive: DriveInput, monitor: LiftoffMonitor, seed: int = 0
+) -> Iterator[Evaluation]:
+    """The plant's sensor samples through ``monitor``, in stamp order."""
+    res = simulate_plant(true, drive, PlantConfig.realistic())
+    sp, imu = plant_sensor_samples(res, seed=seed)
+    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
+    ev: list[tuple[float, int, int]] = [
+        (t * 1e-9, 0, i) for i, t in enumerate(sp.stamp_ns.tolist())
+    ]
+    ev += [(t * 1e-9, 1, i) for i, t in enumerate(imu.stamp_ns.tolist())]
+    ev.sort()
+    for t, kind, i in ev:
+        if kind == 0:
+            yield monitor.on_speed(t, float(sp.linear_x_mps[i]))
+        else:
+            yield monitor.on_imu(t, float(imu.angular_velocity_rps[i][2]), float(roll[i]))
+
+
+def run_case(case: LoadCase, n_curves: int, seed: int = 0) -> dict[str, object]:
+    """Drive, calibrate (advise), compare with the plant's quasi-static truth at R = 100 m."""
+    base = lm.load_trailer(CONFIGURED)
+    true = case.trailer(base)
+    drive = mixed_drive(true, n_curves, seed)
+    mon = LiftoffMonitor(lm.build_table(base))
+    svc = CalibrationService(
+        base, CalibrationMode.ADVISE, params=CalibrationParams(roll_bias_rad=ROLL_BIAS_RAD)
+    )
+    history = []
+    t_start = None
+    for ev in evaluations(true, drive, mon, seed):
+        if t_start is None:
+            t_start = ev.stamp_s
+        est = svc.on_evaluation(ev)
+        if est is not None:
+            history.append((ev.stamp_s - t_start, est))
+    return {"case": case, "true": true, "drive_s": drive.duration_s, "history": history}
+
+
+#: The plant's IMU orientation bias on roll (SensorSpec default), known from commissioning.
+ROLL_BIAS_RAD = 0.0017
+
+
+def truth_speeds(true: Trailer, dirs: tuple[str, ...]) -> dict[str, float]:
+    cfg = PlantConfig.realistic()
+    return {d: quasi_static_liftoff_speed(true, 100.0, d, cfg).speed_mps for d in dirs}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="two cases, 6 curves")
+    ap.add_argument("--case", action="append", default=[])
+    args = ap.parse_args()
+    base = lm.load_trailer(CONFIGURED)
+    cases = [c for c in CASES if not args.case or c.name in args.case]
+    if args.quick:
+        cases = cases[:1] + cases[-1:]
+    n_curves = 6 if args.quick else 12
+    for case in cases:
+        t0 = time.perf_counter()
+        out = run_case(case, n_curves)
+        true = out["true"]
+        assert isinstance(true, Trailer)
+        dirs = ("left", "right") if case.cg_lat_m else ("left",)
+        truth = truth_speeds(true, dirs)
+        model_true = {d: lm.liftoff(true, 100.0, d).speed_mps for d in dirs}
+        cfg_v = {d: lm.liftoff(base, 100.0, d).speed_mps for d in dirs}
+        print(f"== {case.name}: drive {out['drive_s']:.0f} s, run {time.perf_counter() - t0:.0f} s")
+        for d in dirs:
+            print(
+                f"   {d}: plant truth {truth[d]:.3f} m/s, model of the true trailer "
+                f"{model_true[d]:.3f} ({100 * (model_true[d] / truth[d] - 1):+.2f} %), "
+                f"uncalibrated {cfg_v[d]:.3f} ({100 * (cfg_v[d] / truth[d] - 1):+.2f} %)"
+            )
+        first5 = None
+        hist = out["history"]
+        assert isinstance(hist, list)
+        for t, est in hist:
+            errs = [
+                est.figure(100.0, 1 if d == "left" else -1).speed_mps / truth[d] - 1 for d in dirs
+            ]
+            ok = all(abs(e) <= 0.05 for e in errs)
+            if ok and first5 is None and est.state != CalibrationState.LEARNING:
+                first5 = (t, est.curves_used)
+            print(
+                f"   t {t:6.1f} s  curves {est.curves_used:2d} segs {est.segments_used:2d} "
+                f"{est.state.name:9s} h {est.cg_height_m:.3f} t {est.cg_lat_m:+.3f} "
+                f"hw {100 * est.max_half_width_ratio:5.2f} %  err "
+                + " ".join(f"{100 * e:+.2f} %" for e in errs)
+            )
+        print(f"   within 5 % and not learning from: {first5}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
