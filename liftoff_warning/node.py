@@ -28,9 +28,9 @@ from types import FrameType
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
-from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
+from liftoff_msgs.msg import LiftoffCalibration, LiftoffMargin, LiftoffWarning
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -66,7 +66,11 @@ from liftoff_warning.monitor import (
     MonitorParams,
 )
 from liftoff_warning.reasons import Reason
+from liftoff_warning.calibration import CalibrationError, CalibrationEstimate, CalibrationParams
+from liftoff_warning.calibration.store import default_store_path
 from liftoff_warning.service import (
+    CalibrationMode,
+    CalibrationService,
     CheckClock,
     InputHealthTracker,
     LoadedTable,
@@ -168,6 +172,42 @@ NODE_PARAMETERS: dict[str, tuple[Any, ParameterDescriptor]] = {
         "base_link",
         ParameterDescriptor(description="header.frame_id of the outputs (vehicle base frame)"),
     ),
+    "calibration": (
+        "off",
+        ParameterDescriptor(
+            description="online calibration from the roll response: 'off'; 'advise' "
+            "(publish liftoff/calibration, flag a mismatch in /diagnostics and the warning "
+            "reason); 'apply' (also use the estimated trailer's table: a lower liftoff speed "
+            "once confident, a higher one at <= 2.5 %% half-width)",
+            read_only=True,
+            additional_constraints="one of off, advise, apply",
+        ),
+    ),
+    "trailer_id": (
+        "",
+        ParameterDescriptor(
+            description="key of this trailer in the calibration store (default: the "
+            "trailer's name); a new id starts learning afresh",
+            read_only=True,
+        ),
+    ),
+    "calibration_store": (
+        "",
+        ParameterDescriptor(
+            description="JSON file of the learned segments per trailer_id (default: "
+            "$XDG_STATE_HOME/liftoff_warning/calibration.json)",
+            read_only=True,
+        ),
+    ),
+    "roll_bias": (
+        0.0,
+        ParameterDescriptor(
+            description="roll-sensor bias set at commissioning, subtracted from the roll "
+            "before calibration (rad, REP 103)",
+            read_only=True,
+            floating_point_range=_range(-0.2, 0.2),
+        ),
+    ),
     "executor": (
         DEFAULT_EXECUTOR,
         ParameterDescriptor(
@@ -232,6 +272,18 @@ class LiftoffWarningNode(Node):
             raise StartupError(f"executor = {self.executor_kind!r}: one of {', '.join(EXECUTORS)}")
         self._pending: _Pending | None = None
         self._table_changes = 0
+        try:
+            mode = CalibrationMode.parse(str(gp("calibration").value))
+            store = str(gp("calibration_store").value) or str(default_store_path())
+            self._calib = CalibrationService(
+                self._loaded.table.trailer,
+                mode,
+                trailer_id=str(gp("trailer_id").value),
+                store_path=store if mode is not CalibrationMode.OFF else None,
+                params=CalibrationParams(roll_bias_rad=float(gp("roll_bias").value)),
+            )
+        except (ConfigError, CalibrationError) as exc:
+            raise StartupError(str(exc)) from None
         self._last_rejected = ""
         self._check_clock = CheckClock()
         self._closed = False
@@ -244,6 +296,11 @@ class LiftoffWarningNode(Node):
             LiftoffWarning, "liftoff/warning", WARNING_QOS, qos_overriding_options=qos_opts()
         )
         self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", DIAGNOSTICS_QOS)
+        self._calib_pub = (
+            self.create_publisher(LiftoffCalibration, "liftoff/calibration", WARNING_QOS)
+            if self._calib.enabled
+            else None
+        )
 
         self._topics = {n: self.resolve_topic_name(n) for n in ("speed", "yaw_rate", "roll")}
         if self._topics["speed"] in (self._topics["yaw_rate"], self._topics["roll"]):
@@ -281,6 +338,8 @@ class LiftoffWarningNode(Node):
 
         # The latched warning holds a value from the start (UNAVAILABLE: waiting for input).
         self._publish_warning(self._monitor.check(self._now_s()))
+        if self._calib.enabled and self._calib.estimate is not None:  # restored from the store
+            self._on_calibration(self._calib.estimate, self._now_s())
         inputs = (
             f"{self._topics['speed']}, {self._topics['yaw_rate']} (yaw rate + roll)"
             if self.shared_imu
@@ -387,6 +446,7 @@ class LiftoffWarningNode(Node):
         type_name = samples.ROLE_TYPES[role]
         decode, feed, monitor = samples.decode_cdr, samples.feed, self._monitor
         pub = self._margin_pub.publish
+        calibrate = self._calib.on_evaluation if self._calib.enabled else None
 
         def callback(data: bytes) -> None:
             try:
@@ -399,12 +459,27 @@ class LiftoffWarningNode(Node):
             pub(outputs.margin_cdr(ev, self._frame_id))
             if ev.level_changed:
                 self._publish_warning(ev)
+            if calibrate is not None:
+                est = calibrate(ev)
+                if est is not None:
+                    self._on_calibration(est, ev.stamp_s)
 
         return callback
 
+    # -- calibration ------------------------------------------------------------------------
+    def _on_calibration(self, est: CalibrationEstimate, stamp_s: float) -> None:
+        """A new estimate: swap the table if the service decided to, publish it."""
+        table = self._calib.take_table()
+        if table is not None:
+            self._monitor.set_table(table)
+            self._table_changes += 1
+            self.get_logger().info(f"calibration applied: {est.summary()}")
+        assert self._calib_pub is not None
+        self._calib_pub.publish(calibration_msg(est, self._calib, stamp_s, self._frame_id))
+
     # -- outputs ----------------------------------------------------------------------------
     def _publish_warning(self, ev: Evaluation) -> None:
-        self._warning_pub.publish(outputs.warning_cdr(ev, self._frame_id))
+        self._warning_pub.publish(outputs.warning_cdr(self._calib.annotate(ev), self._frame_id))
 
     def _on_heartbeat(self) -> None:
         ev = self._check_clock.heartbeat(self._monitor, self._now_s())
@@ -440,11 +515,12 @@ class LiftoffWarningNode(Node):
             last_rejected=self._last_rejected,
             lookup=lookup,
         )
-        self._diag_pub.publish(
-            conv.diagnostics(
-                now, self.get_fully_qualified_name(), inputs, solver, ev, self._monitor.stats
-            )
+        diag = conv.diagnostics(
+            now, self.get_fully_qualified_name(), inputs, solver, ev, self._monitor.stats
         )
+        if self._calib.enabled:
+            diag.status.append(calibration_status(self._calib, self.get_fully_qualified_name()))
+        self._diag_pub.publish(diag)
 
     # -- shutdown ---------------------------------------------------------------------------
     def close(self) -> None:
@@ -470,6 +546,62 @@ class LiftoffWarningNode(Node):
                 pub.wait_for_all_acked(FLUSH_TIMEOUT)
         except Exception as exc:  # the context may already be gone (external shutdown)
             self.get_logger().debug(f"final flush skipped: {exc}")
+
+
+def calibration_msg(
+    est: CalibrationEstimate, svc: CalibrationService, stamp_s: float, frame_id: str
+) -> LiftoffCalibration:
+    """The ``liftoff_msgs/LiftoffCalibration`` of an estimate."""
+    m = LiftoffCalibration()
+    sec, nsec = outputs.stamp_parts(stamp_s)
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
+    m.header.frame_id = frame_id
+    m.trailer_id = svc.trailer_id
+    m.mode = {CalibrationMode.OFF: 0, CalibrationMode.ADVISE: 1, CalibrationMode.APPLY: 2}[
+        svc.mode
+    ]
+    m.state = int(est.state)
+    m.applied = svc.applied is not None
+    m.curves_used = est.curves_used
+    m.segments_used = est.segments_used
+    m.segments_rejected = est.segments_rejected
+    m.cg_height_m = est.cg_height_m
+    m.cg_height_sigma_m = est.cg_height_sigma_m
+    m.cg_lat_m = est.cg_lat_m
+    m.cg_lat_sigma_m = est.cg_lat_sigma_m
+    m.box_weight_n = est.box_weight_n
+    m.weight_measured = est.weight_measured
+    m.roll_rms_rad = est.roll_rms_rad if math.isfinite(est.roll_rms_rad) else 0.0
+    m.radius_m = [f.radius_m for f in est.figures]
+    m.direction = [f.direction for f in est.figures]
+    m.liftoff_speed_mps = [f.speed_mps for f in est.figures]
+    m.liftoff_speed_low_mps = [f.low_mps for f in est.figures]
+    m.liftoff_speed_high_mps = [f.high_mps for f in est.figures]
+    m.configured_liftoff_speed_mps = [f.configured_mps for f in est.figures]
+    m.summary = "; ".join((est.summary(), *est.notes))
+    return m
+
+
+def calibration_status(svc: CalibrationService, node_name: str) -> DiagnosticStatus:
+    """The ``/diagnostics`` entry of the calibration: WARN on a mismatch."""
+    est = svc.estimate
+    level, text = DiagnosticStatus.OK, "learning: no curve segment yet"
+    values = [KeyValue(key="mode", value=svc.mode.value), KeyValue(key="trailer_id", value=svc.trailer_id)]
+    if est is not None:
+        text = est.summary()
+        note = svc.mismatch_note()
+        if note:
+            level, text = DiagnosticStatus.WARN, note
+        values += [
+            KeyValue(key="state", value=est.state.name.lower()),
+            KeyValue(key="applied", value=str(svc.applied is not None).lower()),
+            KeyValue(key="curves_used", value=str(est.curves_used)),
+            KeyValue(key="max_half_width_ratio", value=f"{est.max_half_width_ratio:.4f}"),
+        ]
+    return DiagnosticStatus(
+        level=level, name=f"{node_name}: calibration", message=text,
+        hardware_id=node_name, values=values,
+    )
 
 
 # -- process ------------------------------------------------------------------------------

@@ -321,6 +321,13 @@ class CalibrationService:
         self.store.save(self.trailer_id, self._fp, self.segments)
         return self._refit()
 
+    def new_drive(self) -> CalibrationEstimate | None:
+        """Between recorded drives (``liftoff-calibrate``): close the open segment and start
+        a fresh detector, keeping the learned segments."""
+        est = self.finish()
+        self.detector = SegmentDetector(self.detector.params)
+        return est
+
     def reset(self, why: str) -> None:
         self.segments = []
         self.resets += 1
@@ -358,6 +365,12 @@ class CalibrationService:
         """The table to swap in now (once), or None."""
         t, self.table_to_apply = self.table_to_apply, None
         return t
+
+    def annotate(self, ev: Evaluation) -> Evaluation:
+        """``ev`` with the mismatch note appended to its reason (the published warning)."""
+        if self.estimate is None or self.estimate.state != CalibrationState.MISMATCH:
+            return ev
+        return ev._replace(reason=f"{ev.reason}; {self.mismatch_note()}")
 
     def mismatch_note(self) -> str:
         """Text for the warning reason and diagnostics while the estimate is a mismatch."""

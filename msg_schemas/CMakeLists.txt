@@ -38,6 +38,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LiftoffMargin.msg"
   "msg/LiftoffWarning.msg"
   "msg/DriveTruth.msg"
+  "msg/LiftoffCalibration.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -28,7 +28,9 @@ from liftoff_model import DEFAULT_PRESET, ConfigError
 from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.errors import report
 from liftoff_warning.monitor import MonitorParams
-from liftoff_warning.service import load_liftoff_table
+from liftoff_warning.calibration import CalibrationError, CalibrationParams
+from liftoff_warning.calibration.report import estimate_to_dict
+from liftoff_warning.service import CalibrationMode, CalibrationService, load_liftoff_table
 
 from ._common import NODE_NAME, PROG, ReplayError
 from .offline import replay_offline
@@ -86,7 +88,13 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="NAME=VALUE",
-        help="monitor parameter (as the node's -p NAME:=VALUE)",
+        help="monitor parameter (as the node's -p NAME:=VALUE); also the node's "
+        "calibration=off|advise|apply, trailer_id=ID, roll_bias=RAD",
+    )
+    p.add_argument(
+        "--calibration-store",
+        metavar="FILE.json",
+        help="calibration store to start from and update (default: an empty one in memory)",
     )
     p.add_argument(
         "-o",
@@ -128,6 +136,46 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+#: The node's non-monitor parameters that ``--param`` takes too.
+CALIBRATION_PARAMS = ("calibration", "trailer_id", "roll_bias")
+
+
+def split_node_params(items: Sequence[str]) -> tuple[list[str], dict[str, str]]:
+    """``(monitor NAME=VALUE items, {calibration param: raw value})``."""
+    rest: list[str] = []
+    calib: dict[str, str] = {}
+    for item in items:
+        name, sep, raw = item.partition("=")
+        if sep and name.strip() in CALIBRATION_PARAMS:
+            calib[name.strip()] = raw.strip()
+        else:
+            rest.append(item)
+    return rest, calib
+
+
+def calibration_service(
+    trailer: Any, calib: dict[str, str], store: str | None
+) -> CalibrationService | None:
+    """The :class:`CalibrationService` for ``--param calibration=...`` (None when off)."""
+    mode = CalibrationMode.parse(calib.get("calibration", "off"))
+    if mode is CalibrationMode.OFF:
+        if store or set(calib) - {"calibration"}:
+            raise ReplayError("--calibration-store / trailer_id / roll_bias need "
+                              "--param calibration=advise or apply")
+        return None
+    try:
+        bias = float(calib.get("roll_bias", "0"))
+    except ValueError:
+        raise ReplayError(f"--param roll_bias={calib['roll_bias']!r}: not a number") from None
+    return CalibrationService(
+        trailer,
+        mode,
+        trailer_id=calib.get("trailer_id", ""),
+        store_path=store,
+        params=CalibrationParams(roll_bias_rad=bias),
+    )
+
+
 def parse_monitor_params(items: Sequence[str]) -> MonitorParams:
     known = {f.name: f for f in fields(MonitorParams)}
     defaults = MonitorParams()
@@ -161,6 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``liftoff-replay``; returns the exit code (2 for user errors)."""
     args = _parser().parse_args(argv)
     progress: _Progress | None = None
+    calib: CalibrationService | None = None
     try:
         if args.rate is not None and not args.live:
             raise ReplayError("--rate needs --live")
@@ -187,8 +236,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                 progress=progress,
             )
         else:
-            params = parse_monitor_params(args.params)
+            monitor_items, calib_items = split_node_params(args.params)
+            params = parse_monitor_params(monitor_items)
             loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides)
+            calib = calibration_service(
+                loaded.table.trailer, calib_items, args.calibration_store
+            )
             recorded = bag_custom_data(args.bag).get("trailer")
             if not args.trailer and recorded and recorded != DEFAULT_PRESET and not args.quiet:
                 print(
@@ -210,12 +263,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 trailer=f"{loaded.table.trailer.name} ({loaded.description})",
                 keep_series=bool(args.plot),
                 progress=progress,
+                calibration=calib,
             )
         if progress is not None:
             progress.close()
         if args.plot:
             plot_result(result, args.plot)
-    except (ConfigError, ReplayError) as exc:
+    except (ConfigError, ReplayError, CalibrationError) as exc:
         if progress is not None:
             progress.close()
         return fail(str(exc))
@@ -225,10 +279,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
     try:
+        cal = None if args.live or calib is None else calib.estimate
         if args.json:
-            print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+            doc = result.to_dict()
+            if cal is not None:
+                doc["calibration"] = estimate_to_dict(cal, applied=calib.applied is not None)
+            print(json.dumps(doc, indent=2, allow_nan=False))
         elif not args.quiet:
             print(result.text())
+            if cal is not None:
+                print(f"  calibration      {cal.summary()}")
             if args.plot:
                 print(f"  plot             {args.plot}")
     except BrokenPipeError:

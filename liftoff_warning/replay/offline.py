@@ -9,7 +9,7 @@ from liftoff_model.table import LiftoffTable
 from liftoff_warning import samples
 from liftoff_warning.bagio import BagError, BagWriter, iter_inputs, iter_raw
 from liftoff_warning.monitor import Evaluation, LiftoffMonitor, MonitorParams
-from liftoff_warning.service import CheckClock
+from liftoff_warning.service import CalibrationService, CheckClock
 
 from ._common import CLOCK_TICK_NS, NS
 from .result import Accumulator, ReplayResult
@@ -73,6 +73,7 @@ def replay_offline(
     trailer: str | None = None,
     keep_series: bool = True,
     progress: Callable[[int, int], None] | None = None,
+    calibration: CalibrationService | None = None,
 ) -> ReplayResult:
     """Replay a bag through the liftoff monitor exactly as the node would process it.
 
@@ -101,6 +102,11 @@ def replay_offline(
         Keep the per-evaluation series (for plots and comparisons; about 70 B each).
     progress
         Called as ``progress(inputs_done, inputs_total)`` about once per chunk.
+    calibration
+        Online calibration (as the node's ``calibration`` parameter): every input
+        evaluation goes through it, and in ``apply`` mode the table it decides on is
+        swapped into the monitor at once, exactly as the node does.  Its final state is
+        in the object after the call.
 
     Returns
     -------
@@ -138,6 +144,8 @@ def replay_offline(
     started = False
     done = 0
 
+    annotate = calibration.annotate if calibration is not None else None
+
     def heartbeat(clock_ns: int) -> None:
         ev = hb.fire(monitor, clock_ns)
         if ev.level_changed:
@@ -145,7 +153,7 @@ def replay_offline(
             if outs is not None:
                 outs.margin(ev, clock_ns)
         if outs is not None:
-            outs.warning(ev, clock_ns)
+            outs.warning(annotate(ev) if annotate else ev, clock_ns)
 
     try:
         try:
@@ -177,7 +185,12 @@ def replay_offline(
                         copier.next_input()
                         outs.margin(ev, lg)
                         if ev.level_changed:
-                            outs.warning(ev, lg)
+                            outs.warning(annotate(ev) if annotate else ev, lg)
+                    # after the outputs, as in the node's input callback
+                    if calibration is not None and calibration.on_evaluation(ev) is not None:
+                        new_table = calibration.take_table()
+                        if new_table is not None:
+                            monitor.set_table(new_table)
                 for ri, n in enumerate(n_role):
                     counts[topic_of[ri]] += n
                 done += len(batch)
@@ -187,6 +200,8 @@ def replay_offline(
             err = exc
         if copier is not None and err is None:
             copier.drain()
+        if calibration is not None:
+            calibration.finish()
     finally:
         if writer is not None:
             writer.close()
