@@ -129,14 +129,21 @@ def evaluations(
             yield monitor.on_imu(t, float(imu.angular_velocity_rps[i][2]), float(roll[i]))
 
 
-def run_case(case: LoadCase, n_curves: int, seed: int = 0) -> dict[str, object]:
+def run_case(
+    case: LoadCase, n_curves: int, seed: int = 0, known_weight: bool = False
+) -> dict[str, object]:
     """Drive, calibrate (advise), compare with the plant's quasi-static truth at R = 100 m."""
     base = lm.load_trailer(CONFIGURED)
     true = case.trailer(base)
     drive = mixed_drive(true, n_curves, seed)
     mon = LiftoffMonitor(lm.build_table(base))
     svc = CalibrationService(
-        base, CalibrationMode.ADVISE, params=CalibrationParams(roll_bias_rad=ROLL_BIAS_RAD)
+        base,
+        CalibrationMode.ADVISE,
+        params=CalibrationParams(
+            roll_bias_rad=ROLL_BIAS_RAD,
+            known_box_weight_n=true.box_weight_n if known_weight else None,
+        ),
     )
     history = []
     t_start = None
@@ -162,6 +169,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="two cases, 6 curves")
     ap.add_argument("--case", action="append", default=[])
+    ap.add_argument("--known-weight", action="store_true", help="give the true box weight")
     args = ap.parse_args()
     base = lm.load_trailer(CONFIGURED)
     cases = [c for c in CASES if not args.case or c.name in args.case]
@@ -170,7 +178,7 @@ def main() -> int:
     n_curves = 6 if args.quick else 12
     for case in cases:
         t0 = time.perf_counter()
-        out = run_case(case, n_curves)
+        out = run_case(case, n_curves, known_weight=args.known_weight)
         true = out["true"]
         assert isinstance(true, Trailer)
         dirs = ("left", "right") if case.cg_lat_m else ("left",)

@@ -264,7 +264,9 @@ class CalibrationService:
 
     Applying is conservative: an estimate with a lower liftoff speed (at every radius and
     direction of the figures) than the applied trailer is applied as soon as it is confident
-    (or a mismatch); otherwise only once every interval half-width is <= 2.5 %.
+    (or a mismatch); otherwise only once every interval half-width is <= 2.5 % *and* the box
+    weight is measured (``known_box_weight_n``): at the configured weight a lighter box
+    looks like a lower CG and its liftoff speed comes out 15-18 % too high.
     """
 
     def __init__(
@@ -357,6 +359,10 @@ class CalibrationService:
         if max(abs(n / c - 1.0) for n, c in zip(new, current, strict=True)) <= REAPPLY_RATIO:
             return
         lower = all(n <= c for n, c in zip(new, current, strict=True))
+        if not lower and not est.weight_measured:
+            # Only W_C x h is known: a lighter box (higher, unsafe figure) cannot be told
+            # from a lower CG; a higher liftoff speed needs a measured weight.
+            return
         if lower or est.max_half_width_ratio <= APPLY_HIGHER_RATIO:
             self.applied = est.trailer
             self.table_to_apply = build_table(est.trailer)

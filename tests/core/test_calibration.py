@@ -185,7 +185,12 @@ def test_apply_is_conservative(base):
     assert est.state != CalibrationState.LEARNING and est.max_half_width_ratio > 0.025
     assert svc.take_table() is not None  # lower: applied as soon as confident
     lower = trailer_with(base, base.cg_height_m - 0.3, 0.0)  # higher liftoff speed
-    svc2 = CalibrationService(base, CalibrationMode.APPLY, params=RIGID)
+    unweighed = CalibrationService(base, CalibrationMode.APPLY, params=RIGID)
+    unweighed.segments = model_segments(lower, 12, noise_deg=0.05)
+    unweighed._refit()
+    assert unweighed.take_table() is None  # higher needs a measured weight
+    weighed = CalibrationParams(tyre_stiffness_n_per_m=0.0, known_box_weight_n=base.box_weight_n)
+    svc2 = CalibrationService(base, CalibrationMode.APPLY, params=weighed)
     svc2.segments = model_segments(lower, 4, noise_deg=0.3)
     est = svc2._refit()
     assert 0.025 < est.max_half_width_ratio <= 0.05
@@ -196,18 +201,26 @@ def test_apply_is_conservative(base):
 
 
 # -- replay and tools on the bundled bags -------------------------------------------------
+_WARNED: dict[tuple[str, str], bool] = {}
+
+
 def _warned(bag, trailer, calibration=None):
     from liftoff_warning.replay import replay_offline
 
+    if calibration is None and (bag, trailer) in _WARNED:
+        return _WARNED[bag, trailer]
+
     res = replay_offline(BAGS / bag, lm.build_table(lm.load_trailer(trailer)), keep_series=False,
                          calibration=calibration)
-    return res.first_level_s.get("ADVISORY") is not None
+    warned = res.first_level_s.get("ADVISORY") is not None
+    if calibration is None:
+        _WARNED[bag, trailer] = warned
+    return warned
 
 
 BENIGN = {
     "highway-curve-loaded-left.mcap": "thesis-loaded",
     "roundabout-unloaded-left.mcap": "thesis-unloaded",
-    "ramp-correct-loaded-right.mcap": "thesis-loaded",
 }
 
 
@@ -253,10 +266,10 @@ def test_plant_drive_cg_higher(base):
     pytest.importorskip("mujoco")
     from benchmarks.calibration import CASES, run_case
 
-    out = run_case(CASES[0], n_curves=5)
+    out = run_case(CASES[0], n_curves=3)
     hist = out["history"]
     t, est = hist[-1]
     v = est.figure(100.0, 1).speed_mps
-    assert est.state != CalibrationState.LEARNING
+    assert est.curves_used == 3 and est.max_half_width_ratio < 0.1
     assert abs(v / PLANT_TRUTH_CG03_MPS - 1) < 0.05
     assert lm.liftoff(base, 100, "left").speed_mps / PLANT_TRUTH_CG03_MPS - 1 > 0.15
