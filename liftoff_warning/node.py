@@ -58,6 +58,8 @@ from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError
 from liftoff_model.errors import LiftoffError, report
 from liftoff_warning import conversions as conv
 from liftoff_warning import outputs, samples
+from liftoff_warning.calibration import CalibrationError, CalibrationEstimate, CalibrationParams
+from liftoff_warning.calibration.store import default_store_path
 from liftoff_warning.monitor import (
     PARAM_RANGES,
     Evaluation,
@@ -66,8 +68,6 @@ from liftoff_warning.monitor import (
     MonitorParams,
 )
 from liftoff_warning.reasons import Reason
-from liftoff_warning.calibration import CalibrationError, CalibrationEstimate, CalibrationParams
-from liftoff_warning.calibration.store import default_store_path
 from liftoff_warning.service import (
     CalibrationMode,
     CalibrationService,
@@ -557,9 +557,7 @@ def calibration_msg(
     m.header.stamp.sec, m.header.stamp.nanosec = sec, nsec
     m.header.frame_id = frame_id
     m.trailer_id = svc.trailer_id
-    m.mode = {CalibrationMode.OFF: 0, CalibrationMode.ADVISE: 1, CalibrationMode.APPLY: 2}[
-        svc.mode
-    ]
+    m.mode = {CalibrationMode.OFF: 0, CalibrationMode.ADVISE: 1, CalibrationMode.APPLY: 2}[svc.mode]
     m.state = int(est.state)
     m.applied = svc.applied is not None
     m.curves_used = est.curves_used
@@ -586,7 +584,10 @@ def calibration_status(svc: CalibrationService, node_name: str) -> DiagnosticSta
     """The ``/diagnostics`` entry of the calibration: WARN on a mismatch."""
     est = svc.estimate
     level, text = DiagnosticStatus.OK, "learning: no curve segment yet"
-    values = [KeyValue(key="mode", value=svc.mode.value), KeyValue(key="trailer_id", value=svc.trailer_id)]
+    values = [
+        KeyValue(key="mode", value=svc.mode.value),
+        KeyValue(key="trailer_id", value=svc.trailer_id),
+    ]
     if est is not None:
         text = est.summary()
         note = svc.mismatch_note()
@@ -599,8 +600,11 @@ def calibration_status(svc: CalibrationService, node_name: str) -> DiagnosticSta
             KeyValue(key="max_half_width_ratio", value=f"{est.max_half_width_ratio:.4f}"),
         ]
     return DiagnosticStatus(
-        level=level, name=f"{node_name}: calibration", message=text,
-        hardware_id=node_name, values=values,
+        level=level,
+        name=f"{node_name}: calibration",
+        message=text,
+        hardware_id=node_name,
+        values=values,
     )
 
 

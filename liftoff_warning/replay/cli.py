@@ -27,9 +27,9 @@ from typing import Any, TextIO
 from liftoff_model import DEFAULT_PRESET, ConfigError
 from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.errors import report
-from liftoff_warning.monitor import MonitorParams
 from liftoff_warning.calibration import CalibrationError, CalibrationParams
 from liftoff_warning.calibration.report import estimate_to_dict
+from liftoff_warning.monitor import MonitorParams
 from liftoff_warning.service import CalibrationMode, CalibrationService, load_liftoff_table
 
 from ._common import NODE_NAME, PROG, ReplayError
@@ -160,8 +160,10 @@ def calibration_service(
     mode = CalibrationMode.parse(calib.get("calibration", "off"))
     if mode is CalibrationMode.OFF:
         if store or set(calib) - {"calibration"}:
-            raise ReplayError("--calibration-store / trailer_id / roll_bias need "
-                              "--param calibration=advise or apply")
+            raise ReplayError(
+                "--calibration-store / trailer_id / roll_bias need "
+                "--param calibration=advise or apply"
+            )
         return None
     try:
         bias = float(calib.get("roll_bias", "0"))
@@ -239,9 +241,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             monitor_items, calib_items = split_node_params(args.params)
             params = parse_monitor_params(monitor_items)
             loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides)
-            calib = calibration_service(
-                loaded.table.trailer, calib_items, args.calibration_store
-            )
+            calib = calibration_service(loaded.table.trailer, calib_items, args.calibration_store)
             recorded = bag_custom_data(args.bag).get("trailer")
             if not args.trailer and recorded and recorded != DEFAULT_PRESET and not args.quiet:
                 print(
@@ -282,7 +282,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         cal = None if args.live or calib is None else calib.estimate
         if args.json:
             doc = result.to_dict()
-            if cal is not None:
+            if cal is not None and calib is not None:
                 doc["calibration"] = estimate_to_dict(cal, applied=calib.applied is not None)
             print(json.dumps(doc, indent=2, allow_nan=False))
         elif not args.quiet:

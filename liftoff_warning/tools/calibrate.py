@@ -53,11 +53,21 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("bags", nargs="+", metavar="BAG", help="rosbag2 .mcap files")
     add_trailer_arguments(p, None, "PRESET|FILE.toml", "the configured trailer")
     p.add_argument("--topic-map", metavar="ROLE=TOPIC,...", help="as liftoff-replay")
-    p.add_argument("--roll-bias", type=float, default=0.0, metavar="RAD",
-                   help="roll-sensor bias from commissioning (rad, REP 103)")
-    p.add_argument("--weight", type=float, default=None, metavar="N",
-                   help="measured cargo-box weight (N; e.g. from axle loads); default the "
-                   "configured weight (then only weight x CG height is learned)")
+    p.add_argument(
+        "--roll-bias",
+        type=float,
+        default=0.0,
+        metavar="RAD",
+        help="roll-sensor bias from commissioning (rad, REP 103)",
+    )
+    p.add_argument(
+        "--weight",
+        type=float,
+        default=None,
+        metavar="N",
+        help="measured cargo-box weight (N; e.g. from axle loads); default the "
+        "configured weight (then only weight x CG height is learned)",
+    )
     p.add_argument("-o", "--output", metavar="TRAILER.toml", help="write the estimated trailer")
     p.add_argument("--json", action="store_true", help="print the estimate as JSON")
     return p
@@ -70,22 +80,24 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise CalibrationError("--roll-bias must be finite")
         source = args.trailer or DEFAULT_PRESET
         if source.lower().endswith(".json"):
-            raise ConfigError(f"--trailer {source}: a table file has no trailer to calibrate; "
-                              "give a preset or a TOML file")
+            raise ConfigError(
+                f"--trailer {source}: a table file has no trailer to calibrate; "
+                "give a preset or a TOML file"
+            )
         trailer = load_trailer(source, args.overrides)
         svc = CalibrationService(
             trailer,
             CalibrationMode.ADVISE,
-            params=CalibrationParams(roll_bias_rad=args.roll_bias,
-                                     known_box_weight_n=args.weight),
+            params=CalibrationParams(roll_bias_rad=args.roll_bias, known_box_weight_n=args.weight),
         )
         table = build_table(trailer)
         errors = []
         for bag in args.bags:
             if not Path(bag).is_file():
                 raise ReplayError(f"{bag}: no such file")
-            res = replay_offline(bag, table, topic_map=args.topic_map, keep_series=False,
-                                 calibration=svc)
+            res = replay_offline(
+                bag, table, topic_map=args.topic_map, keep_series=False, calibration=svc
+            )
             if res.error:
                 errors.append(f"{bag}: {res.error}")
             svc.new_drive()
@@ -100,8 +112,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         est_tr = replace(est.trailer, name=name)
         if args.output:
             doc = trailer_to_dict(est_tr)
-            comment = (f"liftoff-calibrate from {len(args.bags)} drive(s) on {trailer.name}: "
-                       f"{est.state.name.lower()}, {est.curves_used} curves")
+            comment = (
+                f"liftoff-calibrate from {len(args.bags)} drive(s) on {trailer.name}: "
+                f"{est.state.name.lower()}, {est.curves_used} curves"
+            )
             try:
                 Path(args.output).write_text(trailer_toml(doc, comment))
             except OSError as exc:

@@ -48,12 +48,24 @@ def model_segments(true: lm.Trailer, n: int, seed: int = 0, noise_deg: float = 0
         a_l = lm.liftoff(true, r, "left" if side > 0 else "right").lateral_accel_mps2
         a = float(rng.uniform(0.45, 0.65)) * a_l
         psi = lm.solve_steady(
-            true, lateral_accel_mps2=a, curvature_per_m=1 / r, direction="left" if side > 0 else "right"
+            true,
+            lateral_accel_mps2=a,
+            curvature_per_m=1 / r,
+            direction="left" if side > 0 else "right",
         ).roll_rad
         roll = side * float(psi) + bias + math.radians(noise_deg) * rng.standard_normal()
         out.append(
-            Segment(SegmentKind.CURVE, 10.0 * i, 10.0 * i + 8, math.sqrt(a * r), side / r,
-                    side * a, roll, math.radians(0.05), 32)
+            Segment(
+                SegmentKind.CURVE,
+                10.0 * i,
+                10.0 * i + 8,
+                math.sqrt(a * r),
+                side / r,
+                side * a,
+                roll,
+                math.radians(0.05),
+                32,
+            )
         )
     return out
 
@@ -90,8 +102,17 @@ def test_states_and_roll_bias(base):
 def test_banked_segment_rejected(base):
     segs = model_segments(base, 8)
     s = segs[3]
-    banked = Segment(s.kind, s.start_s, s.end_s, s.speed_mps, s.curvature_per_m,
-                     s.lateral_accel_mps2, s.roll_rad - s.direction * 0.05, s.roll_std_rad, s.bins)
+    banked = Segment(
+        s.kind,
+        s.start_s,
+        s.end_s,
+        s.speed_mps,
+        s.curvature_per_m,
+        s.lateral_accel_mps2,
+        s.roll_rad - s.direction * 0.05,
+        s.roll_std_rad,
+        s.bins,
+    )
     segs[3] = banked
     est = estimate(base, segs, RIGID)
     assert est.segments_rejected == 1
@@ -121,8 +142,16 @@ def test_bad_params_name_the_field(base):
 
 # -- segment detection on synthetic evaluations -----------------------------------------
 def _ev(t, v, k, roll, valid=True):
-    return Evaluation(t, valid, Level.OK, "", speed_mps=v, curvature_per_m=k,
-                      lateral_accel_mps2=v * v * k, roll_rad=roll)
+    return Evaluation(
+        t,
+        valid,
+        Level.OK,
+        "",
+        speed_mps=v,
+        curvature_per_m=k,
+        lateral_accel_mps2=v * v * k,
+        roll_rad=roll,
+    )
 
 
 def test_detector_steady_curve_transient_and_stop():
@@ -134,8 +163,14 @@ def test_detector_steady_curve_transient_and_stop():
     def run(seconds, v, k, roll):
         nonlocal t
         for _ in range(round(seconds / dt)):
-            out, stop = det.add(_ev(t, v(t) if callable(v) else v, k(t) if callable(k) else k,
-                                    roll(t) if callable(roll) else roll))
+            out, stop = det.add(
+                _ev(
+                    t,
+                    v(t) if callable(v) else v,
+                    k(t) if callable(k) else k,
+                    roll(t) if callable(roll) else roll,
+                )
+            )
             segs.extend(out)
             t += dt
             if stop:
@@ -170,7 +205,9 @@ def test_store_restart_and_new_trailer(tmp_path, base):
     other = trailer_with(base, 1.0, 0.0)
     assert again.load("truck-7", trailer_fingerprint(other)) == []
     assert again.load("truck-8", trailer_fingerprint(base)) == []
-    svc = CalibrationService(base, CalibrationMode.ADVISE, trailer_id="truck-7", store_path=str(path))
+    svc = CalibrationService(
+        base, CalibrationMode.ADVISE, trailer_id="truck-7", store_path=str(path)
+    )
     assert svc.estimate is not None and svc.estimate.curves_used == 3
     path.write_text("{not json")
     with pytest.raises(CalibrationError, match="calibration_store"):
@@ -210,8 +247,12 @@ def _warned(bag, trailer, calibration=None):
     if calibration is None and (bag, trailer) in _WARNED:
         return _WARNED[bag, trailer]
 
-    res = replay_offline(BAGS / bag, lm.build_table(lm.load_trailer(trailer)), keep_series=False,
-                         calibration=calibration)
+    res = replay_offline(
+        BAGS / bag,
+        lm.build_table(lm.load_trailer(trailer)),
+        keep_series=False,
+        calibration=calibration,
+    )
     warned = res.first_level_s.get("ADVISORY") is not None
     if calibration is None:
         _WARNED[bag, trailer] = warned
@@ -242,12 +283,27 @@ def test_replay_and_calibrate_cli(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "calibration = 'bogus'" in err
     store = tmp_path / "s.json"
-    assert replay_main([bag, "--quiet", "--param", "calibration=advise", "--param",
-                        "trailer_id=t1", "--calibration-store", str(store)]) == 0
+    assert (
+        replay_main(
+            [
+                bag,
+                "--quiet",
+                "--param",
+                "calibration=advise",
+                "--param",
+                "trailer_id=t1",
+                "--calibration-store",
+                str(store),
+            ]
+        )
+        == 0
+    )
     assert "t1" in json.loads(store.read_text())["trailers"]
     out = tmp_path / "cal.toml"
-    assert cal_main([bag, str(BAGS / "highway-curve-loaded-right.mcap"), "-o", str(out),
-                     "--json"]) == 0
+    assert (
+        cal_main([bag, str(BAGS / "highway-curve-loaded-right.mcap"), "-o", str(out), "--json"])
+        == 0
+    )
     doc = json.loads(capsys.readouterr().out)
     assert doc["curves_used"] >= 2 and len(doc["liftoff"]) == 4
     tr = lm.load_trailer(str(out))
@@ -268,7 +324,7 @@ def test_plant_drive_cg_higher(base):
 
     out = run_case(CASES[0], n_curves=3)
     hist = out["history"]
-    t, est = hist[-1]
+    _t, est = hist[-1]
     v = est.figure(100.0, 1).speed_mps
     assert est.curves_used == 3 and est.max_half_width_ratio < 0.1
     assert abs(v / PLANT_TRUTH_CG03_MPS - 1) < 0.05

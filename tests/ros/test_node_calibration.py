@@ -35,9 +35,20 @@ def _true():
 def _node(store: Path) -> NodeProcess:
     return NodeProcess(
         [
-            "-r", f"__ns:={NS}", "-p", "use_sim_time:=true", "-p", f"trailer:={TRAILER}",
-            "-p", "calibration:=apply", "-p", "trailer_id:=truck-1",
-            "-p", f"calibration_store:={store}", "-p", "diagnostics_period_s:=0.5",
+            "-r",
+            f"__ns:={NS}",
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            f"trailer:={TRAILER}",
+            "-p",
+            "calibration:=apply",
+            "-p",
+            "trailer_id:=truck-1",
+            "-p",
+            f"calibration_store:={store}",
+            "-p",
+            "diagnostics_period_s:=0.5",
         ]
     )
 
@@ -84,7 +95,8 @@ def test_apply_publish_persist(tmp_path: Path) -> None:
             assert h.spin_until(
                 lambda: any(
                     "calibration" in s.name and s.level in (1, b"\x01")
-                    for d in h.diagnostics for s in d.status
+                    for d in h.diagnostics
+                    for s in d.status
                 ),
                 5.0,
             )
