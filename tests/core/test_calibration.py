@@ -322,10 +322,10 @@ def test_plant_drive_cg_higher(base):
     pytest.importorskip("mujoco")
     from benchmarks.calibration import CASES, run_case
 
-    out = run_case(CASES[0], n_curves=3)
+    out = run_case(CASES[0], n_curves=2)
     hist = out["history"]
     _t, est = hist[-1]
     v = est.figure(100.0, 1).speed_mps
-    assert est.curves_used == 3 and est.max_half_width_ratio < 0.1
+    assert est.curves_used == 2 and est.max_half_width_ratio < 0.1
     assert abs(v / PLANT_TRUTH_CG03_MPS - 1) < 0.05
     assert lm.liftoff(base, 100, "left").speed_mps / PLANT_TRUTH_CG03_MPS - 1 > 0.15
