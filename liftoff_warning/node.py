@@ -273,17 +273,10 @@ class LiftoffWarningNode(Node):
         self._pending: _Pending | None = None
         self._table_changes = 0
         try:
-            mode = CalibrationMode.parse(str(gp("calibration").value))
-            store = str(gp("calibration_store").value) or str(default_store_path())
-            self._calib = CalibrationService(
-                self._loaded.table.trailer,
-                mode,
-                trailer_id=str(gp("trailer_id").value),
-                store_path=store if mode is not CalibrationMode.OFF else None,
-                params=CalibrationParams(roll_bias_rad=float(gp("roll_bias").value)),
-            )
+            self._calib = self._calibration_service()
         except (ConfigError, CalibrationError) as exc:
             raise StartupError(str(exc)) from None
+        self._calibrate = self._calib.on_evaluation if self._calib.enabled else None
         self._last_rejected = ""
         self._check_clock = CheckClock()
         self._closed = False
@@ -352,6 +345,19 @@ class LiftoffWarningNode(Node):
         )
 
     # -- parameters -----------------------------------------------------------------------
+    def _calibration_service(self) -> CalibrationService:
+        """The calibration of the current trailer (a new trailer learns afresh)."""
+        gp = self.get_parameter
+        mode = CalibrationMode.parse(str(gp("calibration").value))
+        store = str(gp("calibration_store").value) or str(default_store_path())
+        return CalibrationService(
+            self._loaded.table.trailer,
+            mode,
+            trailer_id=str(gp("trailer_id").value),
+            store_path=store if mode is not CalibrationMode.OFF else None,
+            params=CalibrationParams(roll_bias_rad=float(gp("roll_bias").value)),
+        )
+
     def _declare_parameters(self) -> None:
         defaults = MonitorParams()
         table: list[tuple[str, Any, ParameterDescriptor]] = [
@@ -414,6 +420,12 @@ class LiftoffWarningNode(Node):
                 self._loaded = pending.table
                 self._monitor.set_table(pending.table.table)
                 self._table_changes += 1
+                if self._calib.enabled:
+                    try:
+                        self._calib = self._calibration_service()
+                    except CalibrationError as exc:
+                        self.get_logger().error(f"calibration: {exc}")
+                    self._calibrate = self._calib.on_evaluation
                 self.get_logger().info(
                     f"trailer {pending.table.table.trailer.name} "
                     f"({pending.table.description}): table in "
@@ -446,7 +458,6 @@ class LiftoffWarningNode(Node):
         type_name = samples.ROLE_TYPES[role]
         decode, feed, monitor = samples.decode_cdr, samples.feed, self._monitor
         pub = self._margin_pub.publish
-        calibrate = self._calib.on_evaluation if self._calib.enabled else None
 
         def callback(data: bytes) -> None:
             try:
@@ -459,8 +470,8 @@ class LiftoffWarningNode(Node):
             pub(outputs.margin_cdr(ev, self._frame_id))
             if ev.level_changed:
                 self._publish_warning(ev)
-            if calibrate is not None:
-                est = calibrate(ev)
+            if self._calibrate is not None:
+                est = self._calibrate(ev)
                 if est is not None:
                     self._on_calibration(est, ev.stamp_s)
 
