@@ -8,7 +8,24 @@ mixed driving (alternating left and right curves of 150-600 m at 0.45-0.65 of th
 liftoff lateral acceleration, straights with speed changes between them, a stop at the
 start); its speed and IMU samples go through the monitor and the calibration exactly as
 in the node.  The truth is the plant's quasi-static liftoff speed at R = 100 m
-(:func:`quasi_static_liftoff_speed`, realistic tyres).
+(:func:`quasi_static_liftoff_speed`, realistic tyres): the rigid model of the true trailer
+is 1-8 % off it (tyre compliance), so the model is not used as the truth.
+
+Measured (2026-12-17, one case per run, 90-180 s each on the shared 2-core machine), error of
+the calibrated liftoff speed at R = 100 m against the plant truth, advise mode::
+
+    case            truth (m/s)   uncalibrated   4 curves (~130 s)   10 curves (~290 s)
+    cg+0.3m             15.852        +21.31 %          +0.86 %             +0.82 %
+    cg+0.8m             12.002        +60.22 %          +1.26 %             +1.20 %
+    offset+0.1m L/R  20.68/16.60   -7.00/+15.83 %   +1.62/-3.10 %       +1.62/-3.10 %
+    weight60%           20.190         -4.76 %         +16.6 %             +16.59 %
+    weight120%          18.103         +6.23 %          -6.0 %              -5.95 %
+    --known-weight:
+    weight60%                                           +0.3 %              +0.29 %
+    weight120%                                          +0.5 %              +0.47 %
+
+Confident (half-width <= 5 %) from the 4th curve in every case (0.5-2.1 % half-width).
+Without a measured weight only W_C x h is learned (see liftoff_warning.calibration.estimator).
 """
 
 from __future__ import annotations
