@@ -369,9 +369,15 @@ def test_shared_imu_zero_stamps_and_clean_shutdown_on_signals() -> None:
     try:
         for h, p in ((ha, a), (hb, b)):
             assert h.wait_matched(20.0, clock=False), p.stderr
+
         # One subscription for the shared IMU topic, none on the unremapped names.
-        subs = ha.node.get_subscriptions_info_by_topic("/lw_sig_a/imu")
-        assert [s.node_name for s in subs].count("liftoff_warning_node") == 1
+        # (the node's name reaches the graph cache a little after the endpoint: wait for it)
+        def one_named_sub() -> bool:
+            subs = ha.node.get_subscriptions_info_by_topic("/lw_sig_a/imu")
+            return [s.node_name for s in subs].count("liftoff_warning_node") == 1
+
+        assert ha.spin_until(one_named_sub, 10.0)
+        assert len(ha.node.get_subscriptions_info_by_topic("/lw_sig_a/imu")) == 1
         assert ha.node.count_subscribers("/lw_sig_a/yaw_rate") == 0
         assert ha.node.count_subscribers("/lw_sig_a/roll") == 0
         # Unstamped inputs (zero stamps): refused with their own code, as offline (issue 8),
