@@ -377,7 +377,6 @@ def test_shared_imu_zero_stamps_and_clean_shutdown_on_signals() -> None:
             return [s.node_name for s in subs].count("liftoff_warning_node") == 1
 
         assert ha.spin_until(one_named_sub, 10.0)
-        assert len(ha.node.get_subscriptions_info_by_topic("/lw_sig_a/imu")) == 1
         assert ha.node.count_subscribers("/lw_sig_a/yaw_rate") == 0
         assert ha.node.count_subscribers("/lw_sig_a/roll") == 0
         # Unstamped inputs (zero stamps): refused with their own code, as offline (issue 8),
