@@ -15,7 +15,7 @@ export FASTRTPS_DEFAULT_PROFILES_FILE ?= $(CURDIR)/tests/fastdds_profile.xml
 # Never let a caller's ROS bootstrap variables leak into our venv's interpreters.
 unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 
-.PHONY: all venv demo test lint typecheck pytest bench bags clean
+.PHONY: all venv demo test lint typecheck pytest bench bags quality clean
 
 all: test
 
@@ -56,6 +56,11 @@ bench: venv
 
 bags: venv
 	$(BIN)/liftoff-make-bags bags/
+
+# Warning quality on the MuJoCo plant's held-out population (drives cached in
+# out/quality-cache/); `make quality QUALITY_ARGS="--set dev"` for the development set.
+quality: venv
+	MPLBACKEND=Agg $(BIN)/python -m benchmarks.quality $(QUALITY_ARGS)
 
 clean:
 	rm -rf $(VENV) out build

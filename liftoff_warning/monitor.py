@@ -315,6 +315,9 @@ class LiftoffMonitor:
         self._speed = _Trend()
         self._curv = _Trend()
         self._roll = _Trend()
+        self._ay = _Trend()
+        self._ay_stamp = -INF
+        self._accel_faults = 0
         self._level = Level.UNAVAILABLE
         self._level_since = -INF
         self._below_since = -INF
@@ -382,8 +385,16 @@ class LiftoffMonitor:
         roll_rad: float,
         yaw_fault: int = 0,
         roll_fault: int = 0,
+        lateral_accel_mps2: float = math.nan,
+        accel_fault: int = -1,
     ) -> Evaluation:
-        """Yaw rate and roll from one IMU message (when both inputs share a topic)."""
+        """Yaw rate and roll from one IMU message (when both inputs share a topic).
+
+        ``lateral_accel_mps2`` is the IMU's ``linear_acceleration.y`` (box-frame specific
+        force, + = left), optional: ``accel_fault`` -1 (the default) = not given, 0 = good,
+        else the :class:`InputFault` of the conversion (e.g. ``NOT_PROVIDED``, REP 145).
+        An optional input: its absence or faults never make the output UNAVAILABLE.
+        """
         if yaw_fault:
             self._refuse("yaw_rate", stamp_s, InputFault(yaw_fault))
         else:
@@ -392,7 +403,30 @@ class LiftoffMonitor:
             self._refuse("roll", stamp_s, InputFault(roll_fault))
         else:
             self._accept("roll", stamp_s, roll_rad)
+        if accel_fault == 0:
+            self._accept_accel(stamp_s, lateral_accel_mps2)
+        elif accel_fault > 0:
+            self._accel_faults += 1
         return self._evaluate(stamp_s)
+
+    def _accept_accel(self, stamp_s: float, value: float) -> None:
+        """An optional lateral specific-force sample (used only if finite and plausible)."""
+        try:
+            t, a = float(stamp_s), float(value)
+        except (TypeError, ValueError):
+            self._accel_faults += 1
+            return
+        if not (math.isfinite(t) and math.isfinite(a) and abs(a) < 50.0) or t <= self._ay_stamp:
+            self._accel_faults += 1
+            return
+        self._ay_stamp = t
+        p = self.params
+        self._ay.update(a, t, p.roll_filter_tau_s, p.trend_filter_tau_s)
+
+    @property
+    def accel_faults(self) -> int:
+        """Lateral-acceleration samples refused (not provided, non-finite, out of order)."""
+        return self._accel_faults
 
     def _refuse(self, name: str, stamp_s: float, fault: InputFault) -> None:
         """Count a sample refused by the conversion.

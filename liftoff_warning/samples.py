@@ -10,6 +10,8 @@ Rules (each with its reason code, :class:`~liftoff_warning.reasons.InputFault`):
 - header stamp in seconds = ``sec + nanosec * 1e-9``; a zero stamp (an unstamped driver) is
   refused as ``ZERO_STAMP`` (offline there is no node clock to put in its place);
 - an Imu field whose covariance[0] is -1 is "not provided" (REP 145): ``NOT_PROVIDED``;
+  the same holds for ``linear_acceleration`` (its ``y``, the lateral specific force, is an
+  optional input of the IMU role: passed to :meth:`LiftoffMonitor.on_imu`, never required);
 - roll is the REP 103 roll of the orientation quaternion (:func:`quaternion_to_roll`); an
   all-zero quaternion gives NaN, refused by the monitor as a non-finite value.
 """
@@ -55,6 +57,8 @@ _QX, _QY, _QZ, _QW = (_IMU_FIELDS.index(f"orientation.{c}") for c in "xyzw")
 _OCOV = _IMU_FIELDS.index("orientation_covariance[0]")
 _WZ = _IMU_FIELDS.index("angular_velocity.z")
 _WCOV = _IMU_FIELDS.index("angular_velocity_covariance[0]")
+_AY = _IMU_FIELDS.index("linear_acceleration.y")
+_ACOV = _IMU_FIELDS.index("linear_acceleration_covariance[0]")
 _NOT_PROVIDED = int(InputFault.NOT_PROVIDED)
 _ZERO = int(InputFault.ZERO_STAMP)
 _HEAD = struct.Struct("<iII")
@@ -137,7 +141,8 @@ def feed(monitor: LiftoffMonitor, role: int, stamp_ns: int, v: Sequence[float]) 
         yaw_fault = fault or (_NOT_PROVIDED if v[_WCOV] == -1.0 else 0)
         roll_fault = fault or (_NOT_PROVIDED if v[_OCOV] == -1.0 else 0)
         roll = quaternion_to_roll(v[_QX], v[_QY], v[_QZ], v[_QW]) if not roll_fault else math.nan
-        return monitor.on_imu(t, v[_WZ], roll, yaw_fault, roll_fault)
+        acc_fault = fault or (_NOT_PROVIDED if v[_ACOV] == -1.0 else 0)
+        return monitor.on_imu(t, v[_WZ], roll, yaw_fault, roll_fault, v[_AY], acc_fault)
     if role == YAW_RATE:
         return monitor.on_yaw_rate(t, v[_WZ], fault or (_NOT_PROVIDED if v[_WCOV] == -1.0 else 0))
     roll_fault = fault or (_NOT_PROVIDED if v[_OCOV] == -1.0 else 0)

@@ -1,0 +1,419 @@
+"""``make quality``: warning quality on the MuJoCo plant's population, against the peers.
+
+Runs a population of :mod:`liftoff_sim.population` (the held-out set by default; ``--set dev``
+for the development set, the only one to tune on) through every algorithm: the liftoff
+monitor (ours) and the peers of :mod:`liftoff_warning.peers`, each configured with the
+drive's true load in the thesis idealisation (the plant's compliant tyres are unknown to
+them).  Every bag input goes through :func:`liftoff_warning.samples.feed`, the offline
+core's conversion, into a fresh monitor per algorithm and threshold.  Definitions:
+:mod:`liftoff_sim.quality`.
+
+Prints per algorithm (at its nominal thresholds): lifting drives with WARNING >= 2.5 s
+before liftoff, timely warnings, missed liftoffs, the median and 10th-percentile WARNING
+lead, benign drives with a WARNING, near misses with at least an ADVISORY; the sweep
+(timely rate against false-warning rate) and the comparison target; per lifting drive the
+available lead and each algorithm's lead.  Plots in ``out/quality/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from liftoff_model.table import build_table
+from liftoff_sim import quality as q
+from liftoff_sim.population import (
+    BENIGN,
+    LIFTING,
+    NEAR_MISS,
+    START_TIME_NS,
+    DriveRecord,
+    counts,
+    run_population,
+    sample_population,
+)
+from liftoff_warning import samples
+from liftoff_warning.monitor import LiftoffMonitor, MonitorParams
+from liftoff_warning.peers import PEERS
+
+OURS = "ours"
+#: Swept WARNING thresholds: ours as the WARNING lateral-acceleration ratio (0.64 nominal;
+#: every threshold of ours scales with it), the peers on their own index.
+SWEEPS: dict[str, tuple[float, ...]] = {
+    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90),
+    "static-threshold": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90),
+    "ltr": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90),
+    "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8),
+}
+#: Nominal points (as a user would set them: the same ratios as ours).
+NOMINAL = {OURS: 0.64, "static-threshold": 0.64, "ltr": 0.64, "ttr": 1 / 3.5}
+ALGORITHMS = (OURS, "static-threshold", "ltr", "ttr")
+BASE_WARNING_ACCEL_RATIO = 0.64
+
+
+def ours_params(warning_accel_ratio: float, base: MonitorParams | None = None) -> MonitorParams:
+    """The monitor's parameters with every threshold moved by ``warning / 0.64``.
+
+    Speed ratios scale with its square root (lateral acceleration goes with speed squared),
+    roll ratios with it, times to liftoff inversely.
+    """
+    b = MonitorParams() if base is None else base
+    c = warning_accel_ratio / BASE_WARNING_ACCEL_RATIO
+    r = math.sqrt(c)
+    p = replace(
+        b,
+        advisory_speed_ratio=b.advisory_speed_ratio * r,
+        warning_speed_ratio=b.warning_speed_ratio * r,
+        critical_speed_ratio=b.critical_speed_ratio * r,
+        advisory_roll_ratio=b.advisory_roll_ratio * c,
+        warning_roll_ratio=b.warning_roll_ratio * c,
+        critical_roll_ratio=b.critical_roll_ratio * c,
+        advisory_ttl_s=b.advisory_ttl_s / c,
+        warning_ttl_s=b.warning_ttl_s / c,
+        critical_ttl_s=b.critical_ttl_s / c,
+        ttl_horizon_s=max(b.ttl_horizon_s, b.advisory_ttl_s / c),
+        ttl_min_speed_ratio=min(b.ttl_min_speed_ratio * r, 1.0),
+    )
+    p.validate()
+    return p
+
+
+def read_inputs(path: str) -> list[tuple[int, int, list[float]]]:
+    """Every input message of a bag as ``(role code, stamp ns, columns)``, in log order."""
+    from liftoff_warning.bagio import iter_inputs
+    from liftoff_warning.replay.topics import topic_map_for
+
+    _infos, tmap = topic_map_for(path, None)
+    roles = tmap.reader_roles()
+    out = []
+    for batch in iter_inputs(path, roles):
+        codes = [samples.ROLE_CODES[r] for r in batch.roles]
+        for ri, st, v in zip(
+            batch.role_index.tolist(), batch.stamp_ns.tolist(), batch.values.tolist(), strict=True
+        ):
+            out.append((codes[ri], st, v))
+    return out
+
+
+def run_levels(
+    monitor: LiftoffMonitor, msgs: Sequence[tuple[int, int, list[float]]]
+) -> tuple[list[float], list[int]]:
+    """Feed the messages; the level changes as (times from the drive start, levels)."""
+    feed = samples.feed
+    ts: list[float] = []
+    lv: list[int] = []
+    last = -1
+    t0 = START_TIME_NS * 1e-9
+    for role, st, v in msgs:
+        ev = feed(monitor, role, st, v)
+        level = int(ev.level)
+        if level != last:
+            ts.append(ev.stamp_s - t0)
+            lv.append(level)
+            last = level
+    return ts, lv
+
+
+def make_monitor(
+    algorithm: str, threshold: float, table: Any, base: MonitorParams | None
+) -> LiftoffMonitor:
+    """A fresh monitor of ``algorithm`` at WARNING threshold ``threshold``."""
+    if algorithm == OURS:
+        return LiftoffMonitor(table, ours_params(threshold, base))
+    return PEERS[algorithm](table, threshold)
+
+
+def evaluate_drive(job: tuple[dict[str, Any], dict[str, Any] | None]) -> dict[str, Any]:
+    """All algorithms and thresholds on one drive: leads, CRITICAL at liftoff, alarms."""
+    meta, base_kw = job
+    base = MonitorParams(**base_kw) if base_kw else None
+    from liftoff_sim.population import _record_from_meta
+
+    rec = _record_from_meta(meta)
+    table = build_table(rec.spec.trailer())
+    msgs = read_inputs(rec.bag)
+    t_lift = rec.liftoff_time_s
+    res: dict[str, Any] = {"name": rec.spec.name, "results": {}}
+    t0 = time.perf_counter()
+    for alg in ALGORITHMS:
+        rows = []
+        for thr in SWEEPS[alg]:
+            ts, lv = run_levels(make_monitor(alg, thr, table, base), msgs)
+            row: dict[str, Any] = {
+                "advisory": q.ever_at_least(lv, q.ADVISORY),
+                "warning": q.ever_at_least(lv, q.WARNING),
+            }
+            if t_lift is not None:
+                row["lead"] = q.lead_s(ts, lv, t_lift)
+                row["missed"] = q.missed(ts, lv, t_lift)
+                row["critical_lead"] = q.lead_s(ts, lv, t_lift, q.CRITICAL)
+            rows.append(row)
+        res["results"][alg] = rows
+    res["wall_s"] = time.perf_counter() - t0
+    res["messages"] = len(msgs)
+    return res
+
+
+# ======================================================================================
+# Aggregation
+# ======================================================================================
+def _pct(xs: Sequence[bool]) -> float:
+    return q.percent(sum(bool(x) for x in xs), len(xs))
+
+
+def point_metrics(
+    recs: Sequence[DriveRecord], evals: dict[str, Any], alg: str, i: int
+) -> dict[str, Any]:
+    """Metrics of one algorithm at its ``i``-th swept threshold."""
+    lift = [r for r in recs if r.label == LIFTING]
+    benign = [r for r in recs if r.label == BENIGN]
+    near = [r for r in recs if r.label == NEAR_MISS]
+
+    def row(r: DriveRecord) -> dict[str, Any]:
+        out: dict[str, Any] = evals[r.spec.name]["results"][alg][i]
+        return out
+
+    leads = [row(r)["lead"] for r in lift]
+    avail = [q.available_lead_s(r.liftoff_time_s or 0.0, r.curvature_onsets_s) for r in lift]
+    timely = [q.timely(ld, a) for ld, a in zip(leads, avail, strict=True)]
+    long_ = [(ld, a) for ld, a in zip(leads, avail, strict=True) if a >= 4.0]
+    lv = np.array([-math.inf if ld is None else ld for ld in leads])
+    return {
+        "threshold": SWEEPS[alg][i],
+        "lead_ge_2_5": _pct([ld is not None and ld >= 2.5 for ld in leads]),
+        "timely": _pct(timely),
+        "lead_ge_2_5_avail_ge_4": _pct([ld is not None and ld >= 2.5 for ld, _ in long_]),
+        "missed": _pct([row(r)["missed"] for r in lift]),
+        "median_lead": float(np.median(lv)) if lv.size else math.nan,
+        "p10_lead": float(np.percentile(lv, 10, method="lower")) if lv.size else math.nan,
+        "false_warning": _pct([row(r)["warning"] for r in benign]),
+        "near_miss_advisory": _pct([row(r)["advisory"] for r in near]),
+        "untimely": [r.spec.name for r, t in zip(lift, timely, strict=True) if not t],
+        "false_warnings": [r.spec.name for r in benign if row(r)["warning"]],
+        "missed_drives": [r.spec.name for r in lift if row(r)["missed"]],
+    }
+
+
+def _fmt_lead(x: float) -> str:
+    return "none" if not math.isfinite(x) else f"{x:.2f}"
+
+
+def report(
+    recs: Sequence[DriveRecord],
+    evals: dict[str, Any],
+    out_dir: Path,
+    plots: bool,
+    echo: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Print the tables, compare the sweeps, write the plots; returns the metrics."""
+    metrics = {
+        alg: [point_metrics(recs, evals, alg, i) for i in range(len(SWEEPS[alg]))]
+        for alg in ALGORITHMS
+    }
+    nominal = {alg: metrics[alg][SWEEPS[alg].index(NOMINAL[alg])] for alg in ALGORITHMS}
+    echo("")
+    echo(
+        "algorithm          WARN>=2.5s  timely  WARN>=2.5s|avail>=4  missed  median lead"
+        "  p10 lead  benign WARN  near-miss ADV"
+    )
+    for alg in ALGORITHMS:
+        m = nominal[alg]
+        echo(
+            f"{alg:<18} {m['lead_ge_2_5']:9.1f}% {m['timely']:6.1f}%"
+            f" {m['lead_ge_2_5_avail_ge_4']:18.1f}%"
+            f" {m['missed']:6.1f}% {_fmt_lead(m['median_lead']):>12} {_fmt_lead(m['p10_lead']):>9}"
+            f" {m['false_warning']:10.1f}% {m['near_miss_advisory']:12.1f}%"
+        )
+    echo("")
+    echo("sweep (WARNING threshold: timely % / false-warning %):")
+    for alg in ALGORITHMS:
+        pts = ", ".join(
+            f"{m['threshold']:.3g}: {m['timely']:.1f}/{m['false_warning']:.1f}"
+            for m in metrics[alg]
+        )
+        echo(f"  {alg:<18} {pts}")
+    # Target: at each of ours' points with FW <= 10 %, a higher timely rate than every peer
+    # at the same or lower false-warning rate.
+    echo("")
+    echo("ours vs peers at the same or lower false-warning rate (ours' points with FW <= 10 %):")
+    beats_all = True
+    for m in metrics[OURS]:
+        if m["false_warning"] > 10.0:
+            continue
+        best = {}
+        for alg in ALGORITHMS[1:]:
+            cand = [p["timely"] for p in metrics[alg] if p["false_warning"] <= m["false_warning"]]
+            best[alg] = max(cand) if cand else -math.inf
+        ok = all(m["timely"] > b for b in best.values())
+        beats_all &= ok
+        txt = ", ".join(f"{a} {b:.1f}" if math.isfinite(b) else f"{a} -" for a, b in best.items())
+        echo(
+            f"  ours @ {m['threshold']:.3g}: timely {m['timely']:.1f} % at FW "
+            f"{m['false_warning']:.1f} %; best peers: {txt} -> {'higher' if ok else 'NOT higher'}"
+        )
+    echo(f"  target met at every point: {beats_all}")
+    echo("")
+    m = nominal[OURS]
+    echo("ours (nominal) untimely: " + (", ".join(m["untimely"]) or "none"))
+    echo("ours (nominal) missed: " + (", ".join(m["missed_drives"]) or "none"))
+    echo("ours (nominal) false warnings: " + (", ".join(m["false_warnings"]) or "none"))
+    echo("")
+    echo("per lifting drive: available lead and WARNING lead per algorithm (nominal), s")
+    echo(
+        f"  {'drive':<28} {'trailer':<16} {'avail':>6} " + " ".join(f"{a:>16}" for a in ALGORITHMS)
+    )
+    for r in recs:
+        if r.label != LIFTING:
+            continue
+        t_l = r.liftoff_time_s or 0.0
+        av = q.available_lead_s(t_l, r.curvature_onsets_s)
+        leads = []
+        for alg in ALGORITHMS:
+            ld = evals[r.spec.name]["results"][alg][SWEEPS[alg].index(NOMINAL[alg])]["lead"]
+            leads.append("none" if ld is None else f"{ld:.2f}")
+        tr = r.spec.preset.removeprefix("thesis-") + ("*" if r.spec.overrides else "")
+        echo(f"  {r.spec.name:<28} {tr:<16} {av:6.2f} " + " ".join(f"{x:>16}" for x in leads))
+    if plots:
+        _plots(recs, evals, metrics, out_dir)
+        echo(f"\nplots: {out_dir / 'lead_cdf.png'}, {out_dir / 'timely_vs_false.png'}")
+    return {"metrics": metrics, "nominal": nominal, "target_beats_peers": beats_all}
+
+
+def _plots(
+    recs: Sequence[DriveRecord], evals: dict[str, Any], metrics: dict[str, Any], out: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    lift = [r for r in recs if r.label == LIFTING]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for alg in ALGORITHMS:
+        i = SWEEPS[alg].index(NOMINAL[alg])
+        leads = [evals[r.spec.name]["results"][alg][i]["lead"] for r in lift]
+        x = np.sort([-1.0 if ld is None else ld for ld in leads])
+        y = np.arange(1, x.size + 1) / max(x.size, 1)
+        ax.step(x, y, where="post", label=alg)
+    ax.axvline(2.5, color="k", ls=":", lw=1)
+    ax.set_xlabel("WARNING lead before the plant's liftoff (s); -1 = no warning open")
+    ax.set_ylabel("fraction of lifting drives")
+    ax.set_title(f"Lead-time CDF, nominal thresholds ({len(lift)} lifting drives)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "lead_cdf.png", dpi=110)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for alg in ALGORITHMS:
+        fw = [m["false_warning"] for m in metrics[alg]]
+        tm = [m["timely"] for m in metrics[alg]]
+        ax.plot(fw, tm, "o-", label=alg)
+        i = SWEEPS[alg].index(NOMINAL[alg])
+        ax.plot([fw[i]], [tm[i]], "k*", ms=10)
+    ax.set_xlabel("benign drives with a WARNING (%)")
+    ax.set_ylabel("lifting drives warned in time (%)")
+    ax.set_title("Timely-warning vs false-warning rate as thresholds sweep (* nominal)")
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "timely_vs_false.png", dpi=110)
+    plt.close(fig)
+
+
+# ======================================================================================
+# Main
+# ======================================================================================
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point: ``python -m benchmarks.quality [--set heldout|dev]``."""
+    ap = argparse.ArgumentParser(prog="quality", description=__doc__.splitlines()[0])
+    ap.add_argument("--set", default="heldout", choices=("heldout", "dev"))
+    ap.add_argument("-n", type=int, default=None, help="drives (default: the set's size)")
+    ap.add_argument("--cache", default="out/quality-cache")
+    ap.add_argument("--out", default="out/quality")
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--param", action="append", default=[], help="ours: NAME=VALUE")
+    args = ap.parse_args(argv)
+    base_kw: dict[str, Any] = {}
+    for kv in args.param:
+        k, v = kv.split("=", 1)
+        base_kw[k] = float(v)
+    t0 = time.perf_counter()
+    specs = sample_population(args.set, args.n)
+
+    def progress(done: int, total: int, rec: DriveRecord) -> None:
+        if done % 20 == 0 or done == total:
+            print(f"  simulated {done}/{total} ({time.perf_counter() - t0:.0f} s)", flush=True)
+
+    recs = run_population(specs, args.cache, args.processes, progress)
+    t_sim = time.perf_counter() - t0
+    c = counts(recs)
+    lifting = [r for r in recs if r.label == LIFTING]
+    long_ = sum(
+        q.available_lead_s(r.liftoff_time_s or 0.0, r.curvature_onsets_s) >= 4.0 for r in lifting
+    )
+    diverged = sum(r.status == "diverged" for r in recs)
+    print(
+        f"{args.set} set: {len(recs)} drives: {c[LIFTING]} lifting ({long_} with an available "
+        f"lead >= 4 s), {c[NEAR_MISS]} near misses, {c[BENIGN]} benign; {diverged} diverged; "
+        f"simulation/cache {t_sim:.0f} s"
+    )
+    jobs = [(_meta_of(r), base_kw or None) for r in recs]
+    t1 = time.perf_counter()
+    evals: dict[str, Any] = {}
+    if args.processes > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(args.processes) as pool:
+            for res in pool.imap_unordered(evaluate_drive, jobs, chunksize=4):
+                evals[res["name"]] = res
+    else:
+        for j in jobs:
+            res = evaluate_drive(j)
+            evals[res["name"]] = res
+    t_eval = time.perf_counter() - t1
+    out = Path(args.out) / args.set
+    summary = report(recs, evals, out, not args.no_plots)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(
+        json.dumps(
+            {
+                "set": args.set,
+                "counts": c,
+                "lifting_available_ge_4": int(long_),
+                "simulation_s": t_sim,
+                "evaluation_s": t_eval,
+                **summary,
+            },
+            indent=1,
+            default=str,
+        )
+    )
+    print(
+        f"\nruntime: simulation/cache {t_sim:.0f} s, replays {t_eval:.0f} s, "
+        f"total {time.perf_counter() - t0:.0f} s"
+    )
+    return 0
+
+
+def _meta_of(r: DriveRecord) -> dict[str, Any]:
+    from dataclasses import asdict
+
+    return asdict(r)
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    sys.exit(main())
