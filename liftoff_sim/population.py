@@ -66,7 +66,7 @@ POPULATION_VERSION = "population-1"
 #: Seeds of the two sets (different seeds: nothing of the held-out set is seen in tuning).
 SET_SEEDS = {"dev": 20260101, "heldout": 977_331}
 #: Default sizes.
-SET_SIZES = {"dev": 160, "heldout": 380}
+SET_SIZES = {"dev": 160, "heldout": 330}
 
 FAMILIES: dict[str, float] = {
     "ramp": 0.34,
