@@ -133,9 +133,11 @@ def make_monitor(
     return PEERS[algorithm](table, threshold)
 
 
-def evaluate_drive(job: tuple[dict[str, Any], dict[str, Any] | None]) -> dict[str, Any]:
-    """All algorithms and thresholds on one drive: leads, CRITICAL at liftoff, alarms."""
-    meta, base_kw = job
+def evaluate_drive(
+    job: tuple[dict[str, Any], dict[str, Any] | None, tuple[str, ...]],
+) -> dict[str, Any]:
+    """Algorithms at every swept threshold on one drive: leads, CRITICAL at liftoff, alarms."""
+    meta, base_kw, algorithms = job
     base = MonitorParams(**base_kw) if base_kw else None
     from liftoff_sim.population import _record_from_meta
 
@@ -145,7 +147,7 @@ def evaluate_drive(job: tuple[dict[str, Any], dict[str, Any] | None]) -> dict[st
     t_lift = rec.liftoff_time_s
     res: dict[str, Any] = {"name": rec.spec.name, "results": {}}
     t0 = time.perf_counter()
-    for alg in ALGORITHMS:
+    for alg in algorithms:
         rows = []
         for thr in SWEEPS[alg]:
             ts, lv = run_levels(make_monitor(alg, thr, table, base), msgs)
@@ -214,8 +216,10 @@ def report(
     out_dir: Path,
     plots: bool,
     echo: Callable[[str], None] = print,
+    algorithms: Sequence[str] = ALGORITHMS,
 ) -> dict[str, Any]:
     """Print the tables, compare the sweeps, write the plots; returns the metrics."""
+    ALGORITHMS = tuple(algorithms)
     metrics = {
         alg: [point_metrics(recs, evals, alg, i) for i in range(len(SWEEPS[alg]))]
         for alg in ALGORITHMS
@@ -244,29 +248,35 @@ def report(
         echo(f"  {alg:<18} {pts}")
     # Target: at each of ours' points with FW <= 10 %, a higher timely rate than every peer
     # at the same or lower false-warning rate.
-    echo("")
-    echo("ours vs peers at the same or lower false-warning rate (ours' points with FW <= 10 %):")
-    beats_all = True
-    for m in metrics[OURS]:
-        if m["false_warning"] > 10.0:
-            continue
-        best = {}
-        for alg in ALGORITHMS[1:]:
-            cand = [p["timely"] for p in metrics[alg] if p["false_warning"] <= m["false_warning"]]
-            best[alg] = max(cand) if cand else -math.inf
-        ok = all(m["timely"] > b for b in best.values())
-        beats_all &= ok
-        txt = ", ".join(f"{a} {b:.1f}" if math.isfinite(b) else f"{a} -" for a, b in best.items())
-        echo(
-            f"  ours @ {m['threshold']:.3g}: timely {m['timely']:.1f} % at FW "
-            f"{m['false_warning']:.1f} %; best peers: {txt} -> {'higher' if ok else 'NOT higher'}"
-        )
-    echo(f"  target met at every point: {beats_all}")
-    echo("")
-    m = nominal[OURS]
-    echo("ours (nominal) untimely: " + (", ".join(m["untimely"]) or "none"))
-    echo("ours (nominal) missed: " + (", ".join(m["missed_drives"]) or "none"))
-    echo("ours (nominal) false warnings: " + (", ".join(m["false_warnings"]) or "none"))
+    beats_all = False
+    if OURS in ALGORITHMS:
+        echo("")
+        echo("ours vs peers at the same or lower false-warning rate (ours' points, FW <= 10 %):")
+        beats_all = True
+        for m in metrics[OURS]:
+            if m["false_warning"] > 10.0:
+                continue
+            best = {}
+            for alg in (a for a in ALGORITHMS if a != OURS):
+                fw = m["false_warning"]
+                cand = [p["timely"] for p in metrics[alg] if p["false_warning"] <= fw]
+                best[alg] = max(cand) if cand else -math.inf
+            ok = all(m["timely"] > b for b in best.values())
+            beats_all &= ok
+            txt = ", ".join(
+                f"{a} {b:.1f}" if math.isfinite(b) else f"{a} -" for a, b in best.items()
+            )
+            verdict = "higher" if ok else "NOT higher"
+            echo(
+                f"  ours @ {m['threshold']:.3g}: timely {m['timely']:.1f} % at FW "
+                f"{m['false_warning']:.1f} %; best peers: {txt} -> {verdict}"
+            )
+        echo(f"  target met at every point: {beats_all}")
+        echo("")
+        m = nominal[OURS]
+        echo("ours (nominal) untimely: " + (", ".join(m["untimely"]) or "none"))
+        echo("ours (nominal) missed: " + (", ".join(m["missed_drives"]) or "none"))
+        echo("ours (nominal) false warnings: " + (", ".join(m["false_warnings"]) or "none"))
     echo("")
     echo("per lifting drive: available lead and WARNING lead per algorithm (nominal), s")
     echo(
@@ -292,6 +302,7 @@ def report(
 def _plots(
     recs: Sequence[DriveRecord], evals: dict[str, Any], metrics: dict[str, Any], out: Path
 ) -> None:
+    ALGORITHMS = tuple(metrics)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -345,6 +356,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--param", action="append", default=[], help="ours: NAME=VALUE")
+    ap.add_argument(
+        "--algorithms", default=",".join(ALGORITHMS), help="comma-separated subset to run"
+    )
     args = ap.parse_args(argv)
     base_kw: dict[str, Any] = {}
     for kv in args.param:
@@ -370,7 +384,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"lead >= 4 s), {c[NEAR_MISS]} near misses, {c[BENIGN]} benign; {diverged} diverged; "
         f"simulation/cache {t_sim:.0f} s"
     )
-    jobs = [(_meta_of(r), base_kw or None) for r in recs]
+    algs = tuple(a for a in args.algorithms.split(",") if a)
+    unknown = [a for a in algs if a not in SWEEPS]
+    if unknown:
+        ap.error(f"unknown algorithms {unknown}; known: {', '.join(ALGORITHMS)}")
+    jobs = [(_meta_of(r), base_kw or None, algs) for r in recs]
     t1 = time.perf_counter()
     evals: dict[str, Any] = {}
     if args.processes > 1:
@@ -385,7 +403,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             evals[res["name"]] = res
     t_eval = time.perf_counter() - t1
     out = Path(args.out) / args.set
-    summary = report(recs, evals, out, not args.no_plots)
+    summary = report(recs, evals, out, not args.no_plots, algorithms=algs)
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(
         json.dumps(
