@@ -92,9 +92,14 @@ class MonitorParams:
     min_speed_for_curvature_mps: float = 2.0
     straight_curvature_per_m: float = 2.0e-4
     roll_excess_rad: float = math.radians(1.0)
-    roll_excess_fraction: float = 0.35
+    roll_excess_fraction: float = 0.5
     roll_excess_hold_s: float = 1.0
     roll_excess_min_accel_ratio: float = 0.2
+    compliance_tau_s: float = 1.0
+    compliance_min_accel_ratio: float = 0.3
+    max_compliance_derate: float = 0.3
+    ttl_persist_s: float = 0.5
+    roll_ratio_min_accel_ratio: float = 0.35
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
     max_yaw_rate_rps: float = 2.0
@@ -162,6 +167,11 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     "roll_excess_fraction": (0.0, 5.0, "relative roll excess to flag"),
     "roll_excess_hold_s": (0.0, 30.0, "how long the roll excess must persist (s)"),
     "roll_excess_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed to judge roll"),
+    "compliance_tau_s": (0.01, 60.0, "time constant of the measured/model roll estimate (s)"),
+    "compliance_min_accel_ratio": (0.05, 1.0, "lateral accel ratio needed to learn compliance"),
+    "max_compliance_derate": (0.0, 0.6, "largest liftoff-accel reduction for compliance (-)"),
+    "ttl_persist_s": (0.0, 5.0, "time a predicted liftoff must persist to raise a level (s)"),
+    "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
     "min_speed_mps": (-10.0, 0.0, "most negative plausible speed (m/s)"),
     "max_yaw_rate_rps": (0.1, 10.0, "largest plausible yaw rate (rad/s)"),
@@ -316,6 +326,9 @@ class LiftoffMonitor:
         self._curv = _Trend()
         self._roll = _Trend()
         self._ay = _Trend()
+        self._compliance = 1.0
+        self._compliance_stamp = -INF
+        self._ttl_since: list[float] = [INF, INF, INF]
         self._ay_stamp = -INF
         self._accel_faults = 0
         self._level = Level.UNAVAILABLE
@@ -602,23 +615,50 @@ class LiftoffMonitor:
             return None
         a_lat = v * v * kappa  # signed, + = left (centripetal)
         a_abs = abs(a_lat)
-        a_ratio = a_abs / a_lift if a_lift > 0 else INF
+        a_rigid = a_lift
         if straight:
             side = 1 if roll >= 0 else -1
             v_lift = INF
-            speed_ratio = 0.0
             radius = INF
             roll_lift = side * abs(roll_lift)
             expected = 0.0
         else:
-            speed_ratio = v / v_lift if v_lift > 0 else INF
             radius = 1.0 / kappa
             expected = tab.expected_roll_rad(k_eff, a_abs)
-        roll_ratio = (side * roll) / abs(roll_lift) if roll_lift else math.nan
+            self._learn_compliance(now, side * roll, side * expected, a_abs / a_lift)
+        # Compliance (tyres, suspension lash: not in the rigid model): the measured roll
+        # runs ``c`` times the model's; the extra roll (c - 1) phi_lift at liftoff shifts
+        # the centre of gravity outward by h (c - 1) phi_lift, which costs
+        # g (c - 1) phi_lift of liftoff lateral acceleration (a_y/g = T/2h - dy/h).
+        derate = 0.0
+        c = self._compliance
+        if c > 1.0:
+            derate = min(
+                tab.trailer.gravity_mps2 * (c - 1.0) * abs(roll_lift),
+                p.max_compliance_derate * a_lift,
+            )
+        if derate > 0.0:
+            a_lift = a_rigid - derate
+            if v_lift < INF:
+                v_lift *= math.sqrt(a_lift / a_rigid)
+        a_ratio = a_abs / a_lift if a_lift > 0 else INF
+        speed_ratio = 0.0 if straight else (v / v_lift if v_lift > 0 else INF)
+        # Roll ratio: the measured outward roll over the roll the trailer would show at the
+        # (compliance-corrected) liftoff, c times the model's steady roll there.
+        if straight or derate == 0.0:
+            roll_ref = abs(roll_lift)
+        else:
+            roll_ref = c * abs(tab.expected_roll_rad(k_eff, a_lift))
+            if not roll_ref > 0:
+                roll_ref = c * abs(roll_lift)
+        roll_ratio = (side * roll) / roll_ref if roll_ref else math.nan
         excess = side * (roll - expected)
-        ttl = self._time_to_liftoff(v, kappa, a_lift)
+        ttl = self._time_to_liftoff(v, kappa, a_lift, a_rigid)
 
-        lvl, reason, code = self._margin_level(speed_ratio, roll_ratio, ttl)
+        # A roll near the liftoff roll without the lateral acceleration to cause it is a
+        # start-up transient, a bank or a mounting error, not the first phase of rollover.
+        roll_gated = roll_ratio if a_ratio >= p.roll_ratio_min_accel_ratio else 0.0
+        lvl, reason, code = self._margin_level(speed_ratio, roll_gated, ttl, now)
         # Measured roll well above the model: trailer heavier or higher than configured.
         if a_ratio >= p.roll_excess_min_accel_ratio and excess > max(
             p.roll_excess_rad, p.roll_excess_fraction * abs(expected)
@@ -664,6 +704,27 @@ class LiftoffMonitor:
                 return None
         return lvl, reason, fields_, code
 
+    def _learn_compliance(
+        self, now: float, roll_out: float, expected_out: float, accel_ratio: float
+    ) -> None:
+        """Low-pass the measured / model outward roll in turns (clamped to 1 .. 3)."""
+        p = self.params
+        if accel_ratio < p.compliance_min_accel_ratio or not expected_out > 1e-3:
+            return
+        r = min(max(roll_out / expected_out, 1.0), 3.0)
+        dt = now - self._compliance_stamp
+        self._compliance_stamp = now
+        if not dt < INF:
+            self._compliance = r
+            return
+        if dt > 0:
+            self._compliance += (1.0 - math.exp(-dt / p.compliance_tau_s)) * (r - self._compliance)
+
+    @property
+    def compliance_ratio(self) -> float:
+        """Measured over model roll in turns, learned (1 until judged; >= 1)."""
+        return self._compliance
+
     def _thresholds(self) -> tuple[tuple[Level, float, float, float], ...]:
         p = self.params
         if self._thr_for is not p:
@@ -684,13 +745,25 @@ class LiftoffMonitor:
         return self._thr
 
     def _margin_level(
-        self, speed_ratio: float, roll_ratio: float, ttl: float
+        self, speed_ratio: float, roll_ratio: float, ttl: float, now: float = -INF
     ) -> tuple[Level, str, int]:
-        """Raw level from the thresholds, with hysteresis against the current level."""
+        """Raw level from the thresholds, with hysteresis against the current level.
+
+        A time to liftoff raises a level only once it has stayed within that level's
+        threshold for ``ttl_persist_s`` (a lane change's brief curvature spike
+        extrapolates to a liftoff that never comes).
+        """
         p = self.params
         cur = self._level if self._level != _UNAVAILABLE else _OK
         ttl_gate = speed_ratio >= p.ttl_min_speed_ratio
-        for lvl, s_thr, r_thr, t_thr in self._thresholds():
+        since = self._ttl_since
+        for i, (_lvl, _s, _r, t_thr) in enumerate(self._thresholds()):
+            if ttl_gate and ttl <= t_thr + (p.hysteresis_ttl_s if _lvl <= cur else 0.0):
+                if not since[i] < INF:
+                    since[i] = now
+            else:
+                since[i] = INF
+        for i, (lvl, s_thr, r_thr, t_thr) in enumerate(self._thresholds()):
             # Hysteresis: to stay at (or above) the current level, a smaller value suffices.
             if lvl <= cur:
                 s_thr -= p.hysteresis_ratio
@@ -698,7 +771,7 @@ class LiftoffMonitor:
                 t_thr += p.hysteresis_ttl_s
             hit_s = speed_ratio >= s_thr
             hit_r = roll_ratio >= r_thr
-            hit_t = ttl_gate and ttl <= t_thr
+            hit_t = ttl_gate and ttl <= t_thr and (lvl <= cur or now - since[i] >= p.ttl_persist_s)
             if hit_s or hit_r or hit_t:
                 hits = []
                 code = 0
@@ -714,11 +787,16 @@ class LiftoffMonitor:
                 return lvl, "; ".join(hits), code
         return _OK, "margins OK", 0
 
-    def _time_to_liftoff(self, v: float, kappa: float, a_lift: float) -> float:
+    def _time_to_liftoff(
+        self, v: float, kappa: float, a_lift: float, a_rigid: float | None = None
+    ) -> float:
         """Time until speed meets the liftoff speed, extrapolating speed and curvature trends.
 
-        ``a_lift`` is the liftoff lateral acceleration at the current curvature.
+        ``a_lift`` is the (compliance-corrected) liftoff lateral acceleration at the current
+        curvature, ``a_rigid`` the rigid model's there (the correction's ratio is kept at
+        the extrapolated curvatures).
         """
+        scale = a_lift / a_rigid if a_rigid else 1.0
         side = 1 if kappa >= 0 else -1
         vr = self._speed.rate
         k = abs(kappa)
@@ -768,7 +846,7 @@ class LiftoffMonitor:
                 if hi - lo < 1e-3:
                     break
             kk = min(max(k + kr * hi, 1e-12), kmax)
-            a_new = self.table.accel_limit(kk, side)
+            a_new = self.table.accel_limit(kk, side) * scale
             if not a_new < INF or abs(a_new - a_lift) < 1e-9 * a_lift:
                 return hi
             a_lift = a_new
