@@ -50,10 +50,10 @@ OURS = "ours"
 #: Swept WARNING thresholds: ours as the WARNING lateral-acceleration ratio (0.64 nominal;
 #: every threshold of ours scales with it), the peers on their own index.
 SWEEPS: dict[str, tuple[float, ...]] = {
-    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90),
-    "static-threshold": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90),
-    "ltr": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90),
-    "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8),
+    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90, 1.0, 1.1),
+    "static-threshold": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
+    "ltr": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
+    "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8, 1 / 0.5),
 }
 #: Nominal points (as a user would set them: the same ratios as ours).
 NOMINAL = {OURS: 0.64, "static-threshold": 0.64, "ltr": 0.64, "ttr": 1 / 3.5}

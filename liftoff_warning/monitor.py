@@ -98,7 +98,7 @@ class MonitorParams:
     compliance_tau_s: float = 1.0
     compliance_min_accel_ratio: float = 0.3
     max_compliance_derate: float = 0.3
-    ttl_persist_s: float = 0.5
+    ttl_persist_s: float = 0.0
     roll_ratio_min_accel_ratio: float = 0.35
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
