@@ -251,18 +251,18 @@ def report(
     beats_all = False
     if OURS in ALGORITHMS:
         echo("")
-        echo("ours vs peers at the same or lower false-warning rate (ours' points, FW <= 10 %):")
-        beats_all = True
+        echo("ours vs peers at the same or lower false-warning rate (every point of ours):")
+        qualifying = [m for m in metrics[OURS] if m["false_warning"] <= 10.0]
+        beats_all = bool(qualifying)
         for m in metrics[OURS]:
-            if m["false_warning"] > 10.0:
-                continue
             best = {}
             for alg in (a for a in ALGORITHMS if a != OURS):
                 fw = m["false_warning"]
                 cand = [p["timely"] for p in metrics[alg] if p["false_warning"] <= fw]
                 best[alg] = max(cand) if cand else -math.inf
             ok = all(m["timely"] > b for b in best.values())
-            beats_all &= ok
+            if m["false_warning"] <= 10.0:
+                beats_all &= ok
             txt = ", ".join(
                 f"{a} {b:.1f}" if math.isfinite(b) else f"{a} -" for a, b in best.items()
             )
@@ -271,7 +271,10 @@ def report(
                 f"  ours @ {m['threshold']:.3g}: timely {m['timely']:.1f} % at FW "
                 f"{m['false_warning']:.1f} %; best peers: {txt} -> {verdict}"
             )
-        echo(f"  target met at every point: {beats_all}")
+        if not qualifying:
+            echo("  target (every point with FW <= 10 %): NOT MET, no point of ours is that low")
+        else:
+            echo(f"  target met at every point with FW <= 10 %: {beats_all}")
         echo("")
         m = nominal[OURS]
         echo("ours (nominal) untimely: " + (", ".join(m["untimely"]) or "none"))
