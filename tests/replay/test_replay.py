@@ -560,7 +560,11 @@ def test_cli_summary_json_plot(tmp_path, ramp_bag: Path, capsys) -> None:
     )
     assert rc == 0
     d = json.loads(out)
-    assert d["trailer"].startswith("thesis-unloaded") and d["evaluations"] == 2100
+    # 2100 inputs, plus the level changes at heartbeats: since the monitor corrects its
+    # threshold for roll above the model (this trailer is configured too light), one step
+    # down (hold 0.5 s) now falls on a heartbeat.
+    assert d["trailer"].startswith("thesis-unloaded")
+    assert d["evaluations"] == 2100 + d["heartbeat_changes"] == 2101
     rc, out, err = _run_cli(capsys, str(ramp_bag), "--quiet")
     assert (rc, out, err) == (0, "", "")
 
