@@ -9,6 +9,9 @@
   the scheduler's and the client's memory do not grow with the number of drives; each
   result is written to its part file and dropped as soon as it arrives.
 * Trailer tables are built once on the client and scattered (one copy per worker).
+* The local cluster's workers run without Dask's statistical profiler (it costs ~10 % of
+  the replay's CPU); a real cluster's workers keep their own configuration (set
+  ``distributed.worker.profile.enabled: false`` there for the same saving).
 """
 
 from __future__ import annotations
@@ -77,10 +80,21 @@ class Progress:
 
 def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
     """(client, cluster or None): a loopback LocalCluster, or a client to ``scheduler``."""
-    from distributed import Client, LocalCluster
+    import dask
+    from distributed import Client
 
     if scheduler:
         return Client(scheduler, timeout="20s"), None
+    # The workers' statistical profiler samples every thread's stack every 10 ms: ~10 % of
+    # a replay's CPU (benchmarks/bench_fleet.py), and nobody reads it without a dashboard.
+    # The nannies hand this config to the worker processes they start.
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return _local_client(workers)
+
+
+def _local_client(workers: int) -> tuple[Any, Any]:
+    from distributed import Client, LocalCluster
+
     cluster = LocalCluster(
         n_workers=workers,
         threads_per_worker=1,

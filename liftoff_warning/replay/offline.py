@@ -99,7 +99,7 @@ def replay_offline(
     trailer
         Label for the summary (default: the table's trailer name).
     keep_series
-        Keep the per-evaluation series (for plots and comparisons; about 70 B each).
+        Keep the per-evaluation series (for plots and comparisons; 88 B each).
     progress
         Called as ``progress(inputs_done, inputs_total)`` about once per chunk.
     calibration

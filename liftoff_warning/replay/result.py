@@ -271,10 +271,9 @@ class Accumulator:
         self.roll_ratio = (-math.inf, math.nan)
         self.ttl = (math.inf, math.nan)
         self.keep = keep_series
-        self.cols = {n: array.array("d") for n in _SERIES_FLOATS}
-        self.lv = array.array("B")
-        self.va = array.array("B")
-        self.hb = array.array("B")
+        # one interleaved row per evaluation (the floats, then level, valid, heartbeat):
+        # a single ``extend`` per evaluation instead of eleven appends
+        self.rows = array.array("d")
         self.changes: list[tuple[float, Evaluation, bool, int]] = []
 
     def add(self, ev: Evaluation, heartbeat: bool = False) -> None:
@@ -308,27 +307,33 @@ class Accumulator:
             if ev.time_to_liftoff_s < self.ttl[0]:
                 self.ttl = (ev.time_to_liftoff_s, t)
         if self.keep:
-            c = self.cols
-            c["stamp_s"].append(t)
-            c["speed_mps"].append(ev.speed_mps)
-            c["liftoff_speed_mps"].append(ev.liftoff_speed_mps)
-            c["speed_ratio"].append(ev.speed_ratio)
-            c["roll_rad"].append(ev.roll_rad)
-            c["liftoff_roll_rad"].append(ev.liftoff_roll_rad)
-            c["expected_roll_rad"].append(ev.expected_roll_rad)
-            c["roll_ratio"].append(ev.roll_ratio)
-            self.lv.append(int(lvl))
-            self.va.append(bool(ev.valid))
-            self.hb.append(heartbeat)
+            self.rows.extend(
+                (
+                    t,
+                    ev.speed_mps,
+                    ev.liftoff_speed_mps,
+                    ev.speed_ratio,
+                    ev.roll_rad,
+                    ev.liftoff_roll_rad,
+                    ev.expected_roll_rad,
+                    ev.roll_ratio,
+                    lvl,
+                    ev.valid,
+                    heartbeat,
+                )
+            )
 
     def series(self) -> ReplaySeries | None:
         if not self.keep:
             return None
-        cols = {n: np.frombuffer(a, dtype=np.float64).copy() for n, a in self.cols.items()}
+        nf = len(_SERIES_FLOATS)
+        # column-major copy: each series is a contiguous, writable row of ``by_col``
+        by_col = np.frombuffer(self.rows, dtype=np.float64).reshape(-1, nf + 3).T.copy()
+        cols = {n: by_col[j] for j, n in enumerate(_SERIES_FLOATS)}
         return ReplaySeries(
-            level=np.frombuffer(self.lv, dtype=np.uint8).copy(),
-            valid=np.frombuffer(self.va, dtype=np.uint8).astype(bool),
-            heartbeat=np.frombuffer(self.hb, dtype=np.uint8).astype(bool),
+            level=by_col[nf].astype(np.uint8),
+            valid=by_col[nf + 1] != 0.0,
+            heartbeat=by_col[nf + 2] != 0.0,
             **cols,
         )
 

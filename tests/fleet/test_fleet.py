@@ -65,6 +65,18 @@ def test_cluster_is_loopback_only(client) -> None:
     assert all(w["nthreads"] == 1 for w in info["workers"].values())
 
 
+def _profiler_enabled() -> bool:
+    import dask
+
+    return bool(dask.config.get("distributed.worker.profile.enabled"))
+
+
+def test_local_workers_run_without_the_statistical_profiler(client) -> None:
+    # ~10 % of a replay's CPU (bench_fleet); the nannies pass the config to the workers
+    assert set(client.run(_profiler_enabled).values()) == {False}
+    assert _profiler_enabled()  # only the cluster's workers: the caller's config is untouched
+
+
 def test_rows_and_errors(first_run, drives: Path) -> None:
     _, out, res = first_run
     stats = res["stats"]
