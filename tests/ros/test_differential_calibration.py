@@ -1,0 +1,125 @@
+"""Node vs offline replay with online calibration applied (issue 11): identical at every stamp.
+
+A trailer 0.5 m higher than configured drives five alternating curves at 0.55 of its liftoff
+speed (the IMU roll is the true trailer's steady roll).  The node runs with
+``calibration:=apply`` on a fresh store; the offline replay runs the same
+:class:`~liftoff_warning.service.CalibrationService` (``liftoff-replay --param
+calibration=apply``).  The calibration swaps the monitor's table in the middle of the drive,
+so equality of the liftoff speed at every stamp proves the swap happens after the same
+evaluation in both, and equal levels prove the rest.
+"""
+
+from __future__ import annotations
+
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from liftoff_model import build_table, liftoff, load_trailer
+from liftoff_warning import conversions as conv
+from liftoff_warning.bagio import BagWriter
+from liftoff_warning.calibration import trailer_with
+from liftoff_warning.replay import TopicMap, replay_live, replay_offline
+from liftoff_warning.replay.cli import calibration_service
+
+pytestmark = pytest.mark.ros
+
+NS = 1_000_000_000
+T0_NS = 2000 * NS
+DT_NS = 20_000_000  # 50 Hz speed and IMU
+SPEED, IMU = "/vehicle/speed", "/trailer/imu"
+TRAILER = "thesis-loaded"
+RADIUS_M = 200.0
+
+
+def calibration_drive(path: Path) -> None:
+    """Five 7 s curves (alternating sides) with 3 s straights; the true trailer is higher."""
+    base = load_trailer(TRAILER)
+    true = trailer_with(base, base.cg_height_m + 0.5, 0.0)
+    tab = build_table(true)
+    i = 0
+    with BagWriter(path) as w:
+        w.add_topic(SPEED, "geometry_msgs/msg/TwistStamped")
+        w.add_topic(IMU, "sensor_msgs/msg/Imu")
+        for c in range(5):
+            side = 1 if c % 2 == 0 else -1
+            v = 0.55 * liftoff(true, RADIUS_M, "left" if side > 0 else "right").speed_mps
+            k = side / RADIUS_M
+            roll_turn = tab.expected_roll_rad(k, v * v / RADIUS_M)
+            for seconds, kappa, roll in ((7.0, k, roll_turn), (3.0, 0.0, 0.0)):
+                for _ in range(round(seconds * NS / DT_NS)):
+                    tn = T0_NS + i * DT_NS
+                    head = {"stamp": {"sec": tn // NS, "nanosec": tn % NS}, "frame_id": "base"}
+                    w.write(SPEED, {"header": head, "twist": {"linear": {"x": v}}}, tn)
+                    x, y, z, qw = conv.roll_to_quaternion(roll)
+                    imu = {
+                        "header": head,
+                        "orientation": {"x": x, "y": y, "z": z, "w": qw},
+                        "angular_velocity": {"z": v * kappa},
+                        "linear_acceleration_covariance": [-1.0] + [0.0] * 8,
+                    }
+                    w.write(IMU, imu, tn + 1000)
+                    i += 1
+
+
+def test_node_and_offline_replay_agree_with_calibration_applied(tmp_path, monkeypatch) -> None:
+    from node_helpers import FASTDDS_PROFILE, NodeProcess
+
+    bag = tmp_path / "calibration.mcap"
+    calibration_drive(bag)
+    base = load_trailer(TRAILER)
+    table = build_table(base)
+    calib = calibration_service(base, {"calibration": "apply", "trailer_id": "truck-7"}, None)
+    assert calib is not None
+    offline = replay_offline(bag, table, calibration=calib)
+    assert calib.applied is not None, "the drive must make the calibration apply"
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
+    node = NodeProcess(
+        [
+            "-p",
+            "use_sim_time:=true",
+            "-p",
+            f"trailer:={TRAILER}",
+            "-p",
+            "calibration:=apply",
+            "-p",
+            "trailer_id:=truck-7",
+            "-p",
+            f"calibration_store:={tmp_path / 'store.json'}",
+            *TopicMap(SPEED, IMU, IMU).node_remaps(),
+        ]
+    )
+    try:
+        live = replay_live(bag, rate=4.0, wait_s=30.0)
+    finally:
+        assert node.stop(signal.SIGINT) == 0, node.stderr
+    assert live.ok, live.error
+    assert live.inputs_unanswered == 0
+    assert live.evaluations == offline.evaluations
+    lo, off = live.series, offline.series
+    assert lo is not None and off is not None
+
+    def by_stamp(s) -> dict[int, tuple[int, float]]:
+        return {
+            round(t * NS): (lv, v)
+            for t, lv, v in zip(
+                s.stamp_s.tolist(), s.level.tolist(), s.liftoff_speed_mps.tolist(), strict=True
+            )
+        }
+
+    want, got = by_stamp(off), by_stamp(lo)
+    assert set(want) == set(got)
+    diff = [(t, want[t], got[t]) for t in sorted(want) if want[t] != got[t]]
+    assert not diff, f"{len(diff)} stamps differ live: {diff[:5]}"
+    # the table really changed mid-drive: the liftoff speed late in the first curve (the
+    # configured trailer) is well above that late in the fifth (same side and radius,
+    # calibrated): not a comparison of two runs that never swapped a table
+    t = off.stamp_s - off.stamp_s[0]
+
+    def late_in_curve(c: int) -> float:
+        sel = (t > 10.0 * c + 5.0) & (t < 10.0 * c + 6.9)
+        return float(np.median(off.liftoff_speed_mps[sel]))
+
+    assert late_in_curve(0) > 1.05 * late_in_curve(4)
