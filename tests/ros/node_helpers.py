@@ -285,3 +285,41 @@ class Harness:
         self.executor.shutdown()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def replay_through_node(bag: Path, node_args: Sequence[str], monkeypatch: Any, **live: Any) -> Any:
+    """Play ``bag`` into a fresh node (``use_sim_time``, the bag's topics remapped).
+
+    Returns the :func:`~liftoff_warning.replay.replay_live` result after checking that it is
+    complete (every input answered) and that the node exited cleanly on SIGINT.
+    """
+    from liftoff_warning.replay import replay_live
+
+    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
+    node = NodeProcess(["-p", "use_sim_time:=true", *node_args])
+    try:
+        result = replay_live(bag, rate=live.pop("rate", 4.0), wait_s=30.0, **live)
+    finally:
+        assert node.stop(signal.SIGINT) == 0, node.stderr
+    assert result.ok, result.error
+    assert result.inputs_unanswered == 0
+    return result
+
+
+def levels_by_stamp(series: Any, *columns: str) -> dict[int, tuple[Any, ...]]:
+    """``{stamp ns: (level, *columns)}`` of a replay series (the last evaluation per stamp)."""
+    cols = [series.level.tolist()] + [getattr(series, c).tolist() for c in columns]
+    return {
+        round(t * 1e9): tuple(row) for t, *row in zip(series.stamp_s.tolist(), *cols, strict=True)
+    }
+
+
+def assert_same_at_every_stamp(offline: Any, live: Any, *columns: str) -> None:
+    """Equal evaluation counts, stamp sets and ``(level, *columns)`` at every stamp."""
+    assert live.evaluations == offline.evaluations
+    assert live.series is not None and offline.series is not None
+    want = levels_by_stamp(offline.series, *columns)
+    got = levels_by_stamp(live.series, *columns)
+    assert set(want) == set(got)
+    diff = [(t, want[t], got[t]) for t in sorted(want) if want[t] != got[t]]
+    assert not diff, f"{len(diff)} stamps differ live: {diff[:5]}"

@@ -11,16 +11,14 @@ be identical (no tolerance), and so must the per-fault rejection counts.
 from __future__ import annotations
 
 import math
-import signal
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from liftoff_model import build_table, load_trailer
 from liftoff_warning import conversions as conv
 from liftoff_warning.bagio import BagWriter
-from liftoff_warning.replay import TopicMap, replay_live, replay_offline
+from liftoff_warning.replay import TopicMap, replay_offline
 
 pytestmark = pytest.mark.ros
 
@@ -112,33 +110,16 @@ def mutated_drive(path: Path, seconds: float = 16.0) -> dict[str, int]:
 
 
 def test_node_and_offline_replay_agree_on_mutated_inputs(tmp_path, monkeypatch) -> None:
-    from node_helpers import FASTDDS_PROFILE, NodeProcess
+    from node_helpers import assert_same_at_every_stamp, replay_through_node
 
     bag = tmp_path / "mutated.mcap"
     tally = mutated_drive(bag)
     assert len(tally) >= 12 and min(tally.values()) >= 1, tally
     table = build_table(load_trailer("thesis-loaded"))
     offline = replay_offline(bag, table)
-    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
-    args = ["-p", "use_sim_time:=true", "-p", "trailer:=thesis-loaded"]
-    node = NodeProcess([*args, *TopicMap(SPEED, IMU, IMU).node_remaps()])
-    try:
-        live = replay_live(bag, rate=4.0, wait_s=30.0)
-    finally:
-        assert node.stop(signal.SIGINT) == 0, node.stderr
-    assert live.ok, live.error
-    assert live.inputs_unanswered == 0
-    assert live.evaluations == offline.evaluations
-    lo, off = live.series, offline.series
-    assert lo is not None and off is not None
-
-    def by_stamp(stamps: np.ndarray, levels: np.ndarray) -> dict[int, int]:
-        return {round(t * NS): lv for t, lv in zip(stamps.tolist(), levels.tolist(), strict=True)}
-
-    want, got = by_stamp(off.stamp_s, off.level), by_stamp(lo.stamp_s, lo.level)
-    assert set(want) == set(got)
-    diff = [(t, want[t], got[t]) for t in want if want[t] != got[t]]
-    assert not diff, f"{len(diff)} stamps with other levels live: {diff[:5]}"
+    args = ["-p", "trailer:=thesis-loaded", *TopicMap(SPEED, IMU, IMU).node_remaps()]
+    live = replay_through_node(bag, args, monkeypatch)
+    assert_same_at_every_stamp(offline, live)
     # every kind of refusal was exercised (the node counts the same in /diagnostics)
     rej = offline.rejected or {}
     kinds = {k for r in rej.values() for k in r}

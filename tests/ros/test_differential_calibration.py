@@ -11,7 +11,6 @@ evaluation in both, and equal levels prove the rest.
 
 from __future__ import annotations
 
-import signal
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +20,7 @@ from liftoff_model import build_table, liftoff, load_trailer
 from liftoff_warning import conversions as conv
 from liftoff_warning.bagio import BagWriter
 from liftoff_warning.calibration import trailer_with
-from liftoff_warning.replay import TopicMap, replay_live, replay_offline
+from liftoff_warning.replay import TopicMap, replay_offline
 from liftoff_warning.replay.cli import calibration_service
 
 pytestmark = pytest.mark.ros
@@ -65,54 +64,23 @@ def calibration_drive(path: Path) -> None:
 
 
 def test_node_and_offline_replay_agree_with_calibration_applied(tmp_path, monkeypatch) -> None:
-    from node_helpers import FASTDDS_PROFILE, NodeProcess
+    from node_helpers import assert_same_at_every_stamp, replay_through_node
 
     bag = tmp_path / "calibration.mcap"
     calibration_drive(bag)
     base = load_trailer(TRAILER)
-    table = build_table(base)
     calib = calibration_service(base, {"calibration": "apply", "trailer_id": "truck-7"}, None)
     assert calib is not None
-    offline = replay_offline(bag, table, calibration=calib)
+    offline = replay_offline(bag, build_table(base), calibration=calib)
     assert calib.applied is not None, "the drive must make the calibration apply"
-    monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
-    node = NodeProcess(
-        [
-            "-p",
-            "use_sim_time:=true",
-            "-p",
-            f"trailer:={TRAILER}",
-            "-p",
-            "calibration:=apply",
-            "-p",
-            "trailer_id:=truck-7",
-            "-p",
-            f"calibration_store:={tmp_path / 'store.json'}",
-            *TopicMap(SPEED, IMU, IMU).node_remaps(),
-        ]
-    )
-    try:
-        live = replay_live(bag, rate=4.0, wait_s=30.0)
-    finally:
-        assert node.stop(signal.SIGINT) == 0, node.stderr
-    assert live.ok, live.error
-    assert live.inputs_unanswered == 0
-    assert live.evaluations == offline.evaluations
-    lo, off = live.series, offline.series
-    assert lo is not None and off is not None
-
-    def by_stamp(s) -> dict[int, tuple[int, float]]:
-        return {
-            round(t * NS): (lv, v)
-            for t, lv, v in zip(
-                s.stamp_s.tolist(), s.level.tolist(), s.liftoff_speed_mps.tolist(), strict=True
-            )
-        }
-
-    want, got = by_stamp(off), by_stamp(lo)
-    assert set(want) == set(got)
-    diff = [(t, want[t], got[t]) for t in sorted(want) if want[t] != got[t]]
-    assert not diff, f"{len(diff)} stamps differ live: {diff[:5]}"
+    args = [
+        *("-p", f"trailer:={TRAILER}", "-p", "calibration:=apply", "-p", "trailer_id:=truck-7"),
+        *("-p", f"calibration_store:={tmp_path / 'store.json'}"),
+        *TopicMap(SPEED, IMU, IMU).node_remaps(),
+    ]
+    live = replay_through_node(bag, args, monkeypatch)
+    assert_same_at_every_stamp(offline, live, "liftoff_speed_mps")
+    off = offline.series
     # the table really changed mid-drive: the liftoff speed late in the first curve (the
     # configured trailer) is well above that late in the fifth (same side and radius,
     # calibrated): not a comparison of two runs that never swapped a table
