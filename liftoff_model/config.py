@@ -22,7 +22,7 @@ import difflib
 import functools
 import math
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
@@ -562,22 +562,9 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
     if missing:
         m = ", ".join(f"{s.name} ({s.symbol})" for s in missing)
         raise ConfigError(f"missing field(s): {m}")
-    cargos_raw = data.get("hung_cargo", [])
-    if not isinstance(cargos_raw, list):
-        raise ConfigError("hung_cargo must be an array of tables ([[hung_cargo]])")
     cargos = []
-    for i, c in enumerate(cargos_raw, start=1):
-        where = f"hung_cargo[{i}]."
-        if not isinstance(c, Mapping):
-            raise ConfigError(f"{where[:-1]} must be a table")
-        cv = dict(_CARGO_DEFAULTS)
-        cv.update(_resolve(c, _CARGO_KEYS, where))
-        miss = [s for s in CARGO_FIELDS if s.symbol not in cv]
-        if miss:
-            raise ConfigError(
-                f"{where[:-1]}: missing field(s): "
-                + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
-            )
+    for where, cv in _array_of_tables(data, "hung_cargo", _CARGO_DEFAULTS, _CARGO_KEYS):
+        _require(where, CARGO_FIELDS, cv, [s.symbol for s in CARGO_FIELDS])
         cargos.append(HungCargo(**_build(CARGO_FIELDS, cv)))
     extension = dict(_EXTENSION_DEFAULTS)
     extension.update({k: v for k, v in values.items() if k in _EXTENSION_DEFAULTS})
@@ -585,24 +572,44 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
         **_build(TRAILER_FIELDS, values),
         **_build(EXTENSION_FIELDS, extension),
         hung_cargos=tuple(cargos),
-        tanks=_tanks(data.get("tank", []), values.get("g", STANDARD_GRAVITY_MPS2)),
+        tanks=_tanks(data, values.get("g", STANDARD_GRAVITY_MPS2)),
         name=str(data.get("name", name)),
     )
     validate_trailer(trailer)
     return trailer
 
 
-def _tanks(raw: Any, gravity: float) -> tuple[Tank, ...]:
-    """``[[tank]]`` tables: a radius or both semi-axes; a liquid weight or a density."""
+def _array_of_tables(
+    data: Mapping[str, Any], key: str, defaults: Mapping[str, float], keys: Any
+) -> list[tuple[str, dict[str, float]]]:
+    """``[[key]]`` tables resolved against the spec: ``[(\"key[i].\", values)]``."""
+    raw = data.get(key, [])
     if not isinstance(raw, list):
-        raise ConfigError("tank must be an array of tables ([[tank]])")
+        raise ConfigError(f"{key} must be an array of tables ([[{key}]])")
     out = []
     for i, t in enumerate(raw, start=1):
-        where = f"tank[{i}]."
+        where = f"{key}[{i}]."
         if not isinstance(t, Mapping):
             raise ConfigError(f"{where[:-1]} must be a table")
-        v = dict(_TANK_DEFAULTS)
-        v.update(_resolve(t, _TANK_KEYS, where))
+        values = dict(defaults)
+        values.update(_resolve(t, keys, where))
+        out.append((where, values))
+    return out
+
+
+def _require(where: str, fields: Any, values: Mapping[str, float], need: Sequence[str]) -> None:
+    """Refuse a table that lacks any of the symbols ``need`` (named as in the spec)."""
+    miss = [s for s in fields if s.symbol in need and s.symbol not in values]
+    if miss:
+        raise ConfigError(
+            f"{where[:-1]}: missing field(s): " + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
+        )
+
+
+def _tanks(data: Mapping[str, Any], gravity: float) -> tuple[Tank, ...]:
+    """``[[tank]]`` tables: a radius or both semi-axes; a liquid weight or a density."""
+    out = []
+    for where, v in _array_of_tables(data, "tank", _TANK_DEFAULTS, _TANK_KEYS):
         if ("R_T" in v) == ("a_T" in v or "b_T" in v):
             raise ConfigError(
                 f"{where[:-1]}: give radius (R_T) or semi_axis_lat and semi_axis_vert"
@@ -611,13 +618,7 @@ def _tanks(raw: Any, gravity: float) -> tuple[Tank, ...]:
             v["a_T"] = v["b_T"] = v.pop("R_T")
         if ("W_L" in v) == ("rho_L" in v):
             raise ConfigError(f"{where[:-1]}: give liquid_weight (W_L) or liquid_density (rho_L)")
-        need = ("x_T", "H_T", "a_T", "b_T", "l_T", "f_T")
-        miss = [s for s in TANK_FIELDS if s.symbol in need and s.symbol not in v]
-        if miss:
-            raise ConfigError(
-                f"{where[:-1]}: missing field(s): "
-                + ", ".join(f"{s.name} ({s.symbol})" for s in miss)
-            )
+        _require(where, TANK_FIELDS, v, ("x_T", "H_T", "a_T", "b_T", "l_T", "f_T"))
         if "rho_L" in v:
             area = v["f_T"] * math.pi * v["a_T"] * v["b_T"]
             v["W_L"] = v.pop("rho_L") * gravity * area * v["l_T"]
