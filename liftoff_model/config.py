@@ -582,7 +582,7 @@ def trailer_from_dict(data: Mapping[str, Any], name: str = "custom") -> Trailer:
 def _array_of_tables(
     data: Mapping[str, Any], key: str, defaults: Mapping[str, float], keys: Any
 ) -> list[tuple[str, dict[str, float]]]:
-    """``[[key]]`` tables resolved against the spec: ``[(\"key[i].\", values)]``."""
+    """The ``[[key]]`` tables resolved against the spec, each as ``("key[i].", values)``."""
     raw = data.get(key, [])
     if not isinstance(raw, list):
         raise ConfigError(f"{key} must be an array of tables ([[{key}]])")
