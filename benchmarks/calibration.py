@@ -46,6 +46,7 @@ from liftoff_sim.plant import (
     plant_sensor_samples,
     quasi_static_liftoff_speed,
     simulate_plant,
+    static_wheel_loads,
 )
 from liftoff_sim.sensors import roll_from_quaternion
 from liftoff_warning.calibration import CalibrationParams, CalibrationState, trailer_with
@@ -147,9 +148,18 @@ def evaluations(
 
 
 def run_case(
-    case: LoadCase, n_curves: int, seed: int = 0, known_weight: bool = False
+    case: LoadCase,
+    n_curves: int,
+    seed: int = 0,
+    known_weight: bool = False,
+    axle_load: bool = False,
 ) -> dict[str, object]:
-    """Drive, calibrate (advise), compare with the plant's quasi-static truth at R = 100 m."""
+    """Drive, calibrate (advise), compare with the plant's quasi-static truth at R = 100 m.
+
+    ``axle_load``: the axle-load input (``CalibrationService.on_axle_load``) at 10 Hz, the
+    plant's own static rear wheel loads (both sides, at rest on a level road) with 3 % noise
+    (bumps, braking), as a trailer EBS would report them.
+    """
     base = lm.load_trailer(CONFIGURED)
     true = case.trailer(base)
     drive = mixed_drive(true, n_curves, seed)
@@ -164,9 +174,17 @@ def run_case(
     )
     history = []
     t_start = None
+    n_axle = sum(static_wheel_loads(true, PlantConfig.realistic())) if axle_load else math.nan
+    rng = np.random.default_rng(seed + 17)
+    next_axle = -math.inf
     for ev in evaluations(true, drive, mon, seed):
         if t_start is None:
             t_start = ev.stamp_s
+        if axle_load and ev.stamp_s >= next_axle:
+            next_axle = ev.stamp_s + 0.1
+            est = svc.on_axle_load(ev.stamp_s, n_axle * (1 + 0.03 * rng.standard_normal()))
+            if est is not None:
+                history.append((ev.stamp_s - t_start, est))
         est = svc.on_evaluation(ev)
         if est is not None:
             history.append((ev.stamp_s - t_start, est))
@@ -187,6 +205,9 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="two cases, 6 curves")
     ap.add_argument("--case", action="append", default=[])
     ap.add_argument("--known-weight", action="store_true", help="give the true box weight")
+    ap.add_argument(
+        "--axle-load", action="store_true", help="the axle-load input (the plant's static load)"
+    )
     args = ap.parse_args()
     base = lm.load_trailer(CONFIGURED)
     cases = [c for c in CASES if not args.case or c.name in args.case]
@@ -195,7 +216,7 @@ def main() -> int:
     n_curves = 6 if args.quick else 12
     for case in cases:
         t0 = time.perf_counter()
-        out = run_case(case, n_curves, known_weight=args.known_weight)
+        out = run_case(case, n_curves, known_weight=args.known_weight, axle_load=args.axle_load)
         true = out["true"]
         assert isinstance(true, Trailer)
         dirs = ("left", "right") if case.cg_lat_m else ("left",)

@@ -16,9 +16,11 @@ from dataclasses import dataclass, replace
 
 from liftoff_model import PRESETS, ConfigError, build_table, liftoff, load_table
 from liftoff_model import load_trailer as _load_trailer
+from liftoff_model.statics import box_weight_from_axle_load
 from liftoff_model.table import LiftoffTable
 from liftoff_model.trailer import Trailer
 from liftoff_warning.calibration import (
+    CalibrationError,
     CalibrationEstimate,
     CalibrationParams,
     CalibrationState,
@@ -252,6 +254,11 @@ class CalibrationMode(enum.Enum):
 APPLY_HIGHER_RATIO = 0.025
 #: An estimate is re-applied only when a figure moved by more than this ratio.
 REAPPLY_RATIO = 0.005
+#: Time constant of the mean of the axle-load input (s): bumps, braking and cornering move
+#: the measured load for a second or two; the cargo changes only at a stop.
+AXLE_LOAD_TAU_S = 30.0
+#: The measured box weight is re-taken (and the estimate refitted) when it moved by more.
+AXLE_LOAD_UPDATE_RATIO = 0.01
 
 
 class CalibrationService:
@@ -292,6 +299,11 @@ class CalibrationService:
         self.table_to_apply: LiftoffTable | None = None
         self.resets = 0
         self.estimate: CalibrationEstimate | None = None
+        #: axle-load samples taken and refused (non-finite, out of order, impossible)
+        self.axle_load_samples = 0
+        self.axle_load_rejected = 0
+        self._axle_mean_n = math.nan
+        self._axle_stamp_s = -math.inf
         if self.segments and mode != CalibrationMode.OFF:
             self._refit()
 
@@ -311,6 +323,50 @@ class CalibrationService:
         self.segments += segs
         self.store.save(self.trailer_id, self._fp, self.segments)
         return self._refit()
+
+    def on_axle_load(self, stamp_s: float, load_n: float) -> CalibrationEstimate | None:
+        """A rear axle-group load sample (N, both sides; trailer EBS or air bellows).
+
+        Its running mean (:data:`AXLE_LOAD_TAU_S`) gives the cargo-box weight through the
+        static moment balance (:func:`liftoff_model.statics.box_weight_from_axle_load`),
+        which the steady roll cannot separate from the CG height.  Returns the refitted
+        estimate when the measured weight moved by more than :data:`AXLE_LOAD_UPDATE_RATIO`
+        (or was first taken), else None.  A non-finite, out-of-order or impossible sample
+        is counted in ``axle_load_rejected`` and changes nothing.
+        """
+        if self.mode is CalibrationMode.OFF:
+            return None
+        if not (math.isfinite(stamp_s) and stamp_s > self._axle_stamp_s and stamp_s > 0.0):
+            self.axle_load_rejected += 1
+            return None
+        try:  # the sample itself must be a possible load of this trailer
+            replace(
+                self.params, known_box_weight_n=box_weight_from_axle_load(self.configured, load_n)
+            ).validate()
+        except (ConfigError, CalibrationError):
+            self.axle_load_rejected += 1
+            return None
+        dt = stamp_s - self._axle_stamp_s
+        self._axle_stamp_s = stamp_s
+        if math.isfinite(self._axle_mean_n):
+            self._axle_mean_n += (1.0 - math.exp(-dt / AXLE_LOAD_TAU_S)) * (
+                load_n - self._axle_mean_n
+            )
+        else:
+            self._axle_mean_n = load_n
+        # a mean of possible loads is a possible load
+        weight = box_weight_from_axle_load(self.configured, self._axle_mean_n)
+        self.axle_load_samples += 1
+        cur = self.params.known_box_weight_n
+        if cur is not None and abs(weight / cur - 1.0) <= AXLE_LOAD_UPDATE_RATIO:
+            return None
+        self.params = replace(self.params, known_box_weight_n=weight)
+        return self._refit()
+
+    @property
+    def axle_load_mean_n(self) -> float:
+        """The running mean of the axle-load input (N; NaN before the first sample)."""
+        return self._axle_mean_n
 
     def finish(self) -> CalibrationEstimate | None:
         """End of the data (offline): close an open segment."""

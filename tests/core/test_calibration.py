@@ -131,6 +131,36 @@ def test_weight_product_only_and_measured(base):
     assert est.figure(100.0, 1).speed_mps == pytest.approx(v_true, rel=0.01)
 
 
+def test_axle_load_input_measures_the_weight(base):
+    """The axle-load input (EBS) gives W_C by the static balance: the 60 % box is learned."""
+    from liftoff_model.statics import axle_load_n
+
+    true = trailer_with(base, base.cg_height_m + 0.5, 0.0, 0.6 * base.box_weight_n)
+    v_true = lm.liftoff(true, 100, "left").speed_mps
+    svc = CalibrationService(base, CalibrationMode.ADVISE, params=RIGID)
+    svc.segments = model_segments(true, 8)
+    assert svc._refit().figure(100.0, 1).speed_mps / v_true - 1 > 0.1  # without it: biased
+    rng = np.random.default_rng(3)
+    n_true = axle_load_n(true)
+    got = [
+        svc.on_axle_load(1.0 + 0.1 * i, n_true * (1 + 0.03 * rng.standard_normal()))
+        for i in range(3000)
+    ]  # 5 min at 10 Hz, 3 % noise (bumps, braking)
+    assert any(e is not None for e in got)
+    est = svc.estimate
+    assert est is not None and est.weight_measured
+    assert est.box_weight_n == pytest.approx(true.box_weight_n, rel=0.01)
+    assert est.figure(100.0, 1).speed_mps == pytest.approx(v_true, rel=0.01)
+    assert svc.axle_load_rejected == 0
+    # faults change nothing and are counted: NaN, out-of-order, less than the empty trailer
+    before = svc.params.known_box_weight_n
+    for stamp, load in ((400.0, math.nan), (10.0, n_true), (401.0, 1.0), (402.0, -5.0)):
+        assert svc.on_axle_load(stamp, load) is None
+    assert svc.axle_load_rejected == 4 and svc.params.known_box_weight_n == before
+    off = CalibrationService(base, CalibrationMode.OFF)
+    assert off.on_axle_load(1.0, n_true) is None and off.params.known_box_weight_n is None
+
+
 def test_bad_params_name_the_field(base):
     with pytest.raises(CalibrationError, match="roll_bias"):
         estimate(base, [], CalibrationParams(roll_bias_rad=math.nan))
