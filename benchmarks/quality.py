@@ -133,16 +133,32 @@ def make_monitor(
     return PEERS[algorithm](table, threshold)
 
 
+#: ``--tyres``: the trailer every algorithm is configured with.  ``thesis``: the drive's true
+#: load in the thesis idealisation (rigid tyres); ``typical``: the same plus the documented
+#: typical tyre stiffnesses of the spec (the extended model a user gets by writing "real
+#: tyres" without measuring them; the plant's own tyres stay unknown).
+TYRES = ("thesis", "typical")
+TYPICAL_TYRE_FIELDS = ("tyre_vertical_stiffness", "tyre_lateral_stiffness")
+
+
+def configured_trailer(rec: DriveRecord, tyres: str = "thesis") -> Any:
+    """The trailer the algorithms are configured with for ``rec`` (see :data:`TYRES`)."""
+    from liftoff_model.config import with_typical
+
+    tr = rec.spec.trailer()
+    return with_typical(tr, *TYPICAL_TYRE_FIELDS) if tyres == "typical" else tr
+
+
 def evaluate_drive(
-    job: tuple[dict[str, Any], dict[str, Any] | None, tuple[str, ...]],
+    job: tuple[dict[str, Any], dict[str, Any] | None, tuple[str, ...], str],
 ) -> dict[str, Any]:
     """Algorithms at every swept threshold on one drive: leads, CRITICAL at liftoff, alarms."""
-    meta, base_kw, algorithms = job
+    meta, base_kw, algorithms, tyres = job
     base = MonitorParams(**base_kw) if base_kw else None
     from liftoff_sim.population import _record_from_meta
 
     rec = _record_from_meta(meta)
-    table = build_table(rec.spec.trailer())
+    table = build_table(configured_trailer(rec, tyres))
     msgs = read_inputs(rec.bag)
     t_lift = rec.liftoff_time_s
     res: dict[str, Any] = {"name": rec.spec.name, "results": {}}
@@ -362,6 +378,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--algorithms", default=",".join(ALGORITHMS), help="comma-separated subset to run"
     )
+    ap.add_argument(
+        "--tyres",
+        default="thesis",
+        choices=TYRES,
+        help="configured trailer: thesis idealisation, or + the spec's typical tyres",
+    )
     args = ap.parse_args(argv)
     base_kw: dict[str, Any] = {}
     for kv in args.param:
@@ -391,7 +413,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     unknown = [a for a in algs if a not in SWEEPS]
     if unknown:
         ap.error(f"unknown algorithms {unknown}; known: {', '.join(ALGORITHMS)}")
-    jobs = [(_meta_of(r), base_kw or None, algs) for r in recs]
+    jobs = [(_meta_of(r), base_kw or None, algs, args.tyres) for r in recs]
     t1 = time.perf_counter()
     evals: dict[str, Any] = {}
     if args.processes > 1:
@@ -405,13 +427,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             res = evaluate_drive(j)
             evals[res["name"]] = res
     t_eval = time.perf_counter() - t1
-    out = Path(args.out) / args.set
+    out = Path(args.out) / (args.set if args.tyres == "thesis" else f"{args.set}-{args.tyres}")
     summary = report(recs, evals, out, not args.no_plots, algorithms=algs)
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(
         json.dumps(
             {
                 "set": args.set,
+                "tyres": args.tyres,
                 "counts": c,
                 "lifting_available_ge_4": int(long_),
                 "simulation_s": t_sim,

@@ -819,3 +819,23 @@ def with_values(trailer: Trailer, **changes: Any) -> Trailer:
     out = replace(trailer, **changes)
     validate_trailer(out)
     return out
+
+
+def typical_value(name: str) -> float:
+    """The SI value of an extension field's documented typical value (its leading quantity).
+
+    ``typical_value("tyre_vertical_stiffness")`` = 3.6e6 (N/m): what a user who knows only
+    "real tyres" would configure; the spec's ``typical`` text is the one place it is said.
+    """
+    spec = _lookup(EXTENSION_FIELDS).get(name)
+    if spec is None or not spec.typical:
+        known = ", ".join(s.name for s in EXTENSION_FIELDS if s.typical)
+        raise ConfigError(f"no typical value for {name!r} (fields with one: {known})")
+    quantity = spec.typical.split("(")[0].strip()
+    return parse_quantity(spec, quantity, "typical ")
+
+
+def with_typical(trailer: Trailer, *names: str) -> Trailer:
+    """``trailer`` with the named extension fields set to their typical values, validated."""
+    specs = _lookup(EXTENSION_FIELDS)
+    return with_values(trailer, **{specs[n].attr: typical_value(n) for n in names})

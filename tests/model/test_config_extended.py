@@ -86,3 +86,18 @@ def test_round_trip_and_spec_is_complete():
     assert (
         "tyre_vertical_stiffness" not in trailer_to_dict(load_trailer("thesis-loaded"))["trailer"]
     )
+
+
+def test_typical_values_come_from_the_spec_text() -> None:
+    from liftoff_model.config import EXTENSION_FIELDS, typical_value, with_typical
+
+    for spec in EXTENSION_FIELDS:
+        if spec.typical:
+            v = typical_value(spec.name)
+            assert spec.low <= v <= spec.high, spec.name
+    assert typical_value("tyre_vertical_stiffness") == pytest.approx(3.6e6)
+    assert typical_value("suspension_lash") == pytest.approx(math.radians(0.5))
+    t = with_typical(load_trailer("thesis-loaded"), "tyre_vertical_stiffness")
+    assert t.tyre_vertical_stiffness_npm == pytest.approx(3.6e6) and not t.idealised
+    with pytest.raises(ConfigError, match="no typical value for 'box_weight'"):
+        typical_value("box_weight")
