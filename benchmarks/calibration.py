@@ -23,6 +23,9 @@ the calibrated liftoff speed at R = 100 m against the plant truth, advise mode::
     --known-weight:
     weight60%                                           +0.3 %              +0.29 %
     weight120%                                          +0.5 %              +0.47 %
+    --axle-load (the plant's static wheel loads, 3 % noise, 10 Hz):
+    weight60%                                           +0.52 %             +0.50 %
+    weight120%                                          +0.72 %             +0.62 %
 
 Confident (half-width <= 5 %) from the 4th curve in every case (0.5-2.1 % half-width).
 Without a measured weight only W_C x h is learned (see liftoff_warning.calibration.estimator).
