@@ -16,7 +16,8 @@ Measured in one run, for each executor of the node (``events`` and ``single_thre
    carrying the new liftoff speed (inputs at 1 kHz; target < 100 ms).
 
 Run: ``python benchmarks/bench_node.py`` (``--json`` for JSON, ``--quick`` for a shorter
-run).  The script confines DDS to loopback in a domain of its own before importing rclpy.
+run, ``--node-param bank_source:=estimate`` for the node on its curvature x bank table).
+The script confines DDS to loopback in a domain of its own before importing rclpy.
 """
 
 from __future__ import annotations
@@ -150,7 +151,13 @@ class Child:
         return self._err.read().decode(errors="replace")
 
 
+#: ``--node-param NAME:=VALUE`` items: extra parameters of every node started (e.g.
+#: ``bank_source:=estimate`` measures the node on its curvature x bank table).
+NODE_PARAMS: list[str] = []
+
+
 def start_node(ns: str, executor: str, extra: Sequence[str] = ()) -> Child:
+    params = [a for p in NODE_PARAMS for a in ("-p", p)]
     return Child(
         [
             sys.executable,
@@ -161,6 +168,7 @@ def start_node(ns: str, executor: str, extra: Sequence[str] = ()) -> Child:
             f"__ns:={ns}",
             "-p",
             f"executor:={executor}",
+            *params,
             *extra,
         ]
     )
@@ -587,7 +595,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         default="both",
         help="executor of the node (and of the relay)",
     )
+    ap.add_argument(
+        "--node-param",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="an extra parameter of the node (repeatable), e.g. bank_source:=estimate",
+    )
     args = ap.parse_args(args_in)
+    NODE_PARAMS[:] = args.node_param
     exs = ["events", "single_threaded"] if args.executor == "both" else [args.executor]
     res = run(exs, args.quick)
     print(json.dumps(res, indent=1) if args.json else report(res))
