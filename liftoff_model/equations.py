@@ -23,11 +23,14 @@ road: ``omega**2 = accel * kappa`` and the lateral offset of the path centre ent
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .road import Road, vertical_in_road
 from .trailer import Trailer
 
 Array = Any  # numpy array (float or complex) or scalar
@@ -102,6 +105,160 @@ def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: A
 
     The two path quantities enter linearly; :func:`residuals` ties them to ``(a, kappa)``.
     """
+    m = moment_balances(trailer, psi, w2, lateral, side)
+    return Residuals(roll=m.roll, lift=m.lift, cargo=CargoState(m.cargo_direction))
+
+
+# --------------------------------------------------------------------------------------
+# The moment balances, shared by the thesis model and its extension (compliance.py).
+# Vectors are 3-tuples of arrays; exact Python-float zeros are skipped (no array work).
+# --------------------------------------------------------------------------------------
+Vec = tuple[Array, Array, Array]
+Mat = tuple[Vec, Vec, Vec]
+"""3x3 matrix as a tuple of rows."""
+
+
+def _is(x: Array, value: float) -> bool:
+    return isinstance(x, float) and x == value
+
+
+def _mul(a: Array, b: Array) -> Array:
+    if _is(a, 0.0) or _is(b, 0.0):
+        return 0.0
+    if _is(a, 1.0):
+        return b
+    if _is(b, 1.0):
+        return a
+    return a * b
+
+
+def _add(*terms: Array) -> Array:
+    out: Array = 0.0
+    for t in terms:
+        if not _is(t, 0.0):
+            out = t if _is(out, 0.0) else out + t
+    return out
+
+
+def _sub(a: Array, b: Array) -> Array:
+    if _is(b, 0.0):
+        return a
+    return -b if _is(a, 0.0) else a - b
+
+
+def _mv(m: Mat, v: Vec) -> Vec:
+    """``M v``."""
+    return tuple(
+        _add(_mul(m[i][0], v[0]), _mul(m[i][1], v[1]), _mul(m[i][2], v[2])) for i in range(3)
+    )
+
+
+def _mtv(m: Mat, v: Vec) -> Vec:
+    """``M^T v``."""
+    return tuple(
+        _add(_mul(m[0][j], v[0]), _mul(m[1][j], v[1]), _mul(m[2][j], v[2])) for j in range(3)
+    )
+
+
+def _mm(a: Mat, b: Mat) -> Mat:
+    """``A B``."""
+    bt: Mat = (
+        (b[0][0], b[1][0], b[2][0]),
+        (b[0][1], b[1][1], b[2][1]),
+        (b[0][2], b[1][2], b[2][2]),
+    )
+    return (_mv(bt, a[0]), _mv(bt, a[1]), _mv(bt, a[2]))
+
+
+def _vadd(a: Vec, b: Vec) -> Vec:
+    return (_add(a[0], b[0]), _add(a[1], b[1]), _add(a[2], b[2]))
+
+
+def _xp(a: Vec, b: Vec) -> Vec:
+    """``a x b``."""
+    return (
+        _sub(_mul(a[1], b[2]), _mul(a[2], b[1])),
+        _sub(_mul(a[2], b[0]), _mul(a[0], b[2])),
+        _sub(_mul(a[0], b[1]), _mul(a[1], b[0])),
+    )
+
+
+def _dp(a: Vec, b: Vec) -> Array:
+    """``a . b``."""
+    return _add(_mul(a[0], b[0]), _mul(a[1], b[1]), _mul(a[2], b[2]))
+
+
+def _scale(c: Array, v: Vec) -> Vec:
+    return (_mul(c, v[0]), _mul(c, v[1]), _mul(c, v[2]))
+
+
+def rotation_matrix(axis: tuple[float, float, float], angle: Array) -> Mat:
+    """Rodrigues ``cos I + sin [n]x + (1 - cos) n n^T`` about the unit ``axis``, eq. (3.26)."""
+    c, s = np.cos(angle), np.sin(angle)
+    one_c = 1.0 - c
+    n0, n1, n2 = axis
+
+    def off(i: float, j: float, k: float, sign: float) -> Array:
+        return _add(_mul(one_c, i * j), _mul(s, sign * k))
+
+    return (
+        (_add(c, _mul(one_c, n0 * n0)), off(n0, n1, n2, -1.0), off(n0, n2, n1, 1.0)),
+        (off(n1, n0, n2, 1.0), _add(c, _mul(one_c, n1 * n1)), off(n1, n2, n0, -1.0)),
+        (off(n2, n0, n1, -1.0), off(n2, n1, n0, 1.0), _add(c, _mul(one_c, n2 * n2))),
+    )
+
+
+@dataclass(frozen=True)
+class Moments:
+    """The moment balances of a steady turn about the fifth wheel A, eqs. (3.19), (3.20).
+
+    Shared by the thesis model (:func:`residuals_w`) and its extension beyond the rigid
+    idealisation (:func:`liftoff_model.compliance.extended_residuals`).
+    """
+
+    roll: Array
+    """(3.20): box moments about the A-P axis, spring included (N m^2)."""
+    lift: Array
+    """(3.19) without the inner-wheel term: moment of all loads about the line A-B (N m^2)."""
+    total: Vec
+    """Moment about A of every load on both bodies (N m), the vector dotted in (3.19)."""
+    r_ab: Vec
+    """A to the outer contact point B (m)."""
+    r_ab_in: Vec
+    """A to the inner contact point B' (m)."""
+    box_up: Vec
+    """The cargo box's up axis ``u3`` in ``(U1, U2, U3)``."""
+    vertical: Vec
+    """The true vertical ``z`` in ``(U1, U2, U3)`` (``U3`` on a flat road)."""
+    cargo_direction: tuple[Vec, ...]
+    """Unit cord direction S->E of each hung cargo, eq. (5.17)."""
+
+
+def moment_balances(
+    trailer: Trailer,
+    psi: Array,
+    w2: Array,
+    lateral: Array,
+    side: Array,
+    *,
+    tyre_roll: Array | None = None,
+    shift: Array | None = None,
+    road: Road | None = None,
+    lash_rad: float = 0.0,
+    liquid: bool = False,
+) -> Moments:
+    """Eqs. (3.19)/(3.20) and (5.15)-(5.17) of [Li2001], with the optional terms beyond them.
+
+    ``w2 = omega**2`` and ``lateral = omega**2 sqrt(R**2 - (L/2)**2)`` (eq. (3.29)) enter
+    linearly.  The thesis's model is the call without keywords.  The options (all exactly
+    zero terms when absent): ``tyre_roll`` rolls the whole trailer about the axis from A to
+    the ground under the axle centre, ``shift`` yaws it about A by ``asin(-shift / L)``,
+    ``road`` tilts the vertical (gravity ``-g z``, yaw axis ``z``), ``lash_rad`` is the free
+    roll before the spring engages; ``liquid`` adds the free-surface loads of the trailer's
+    tanks (the thesis's model has none).  Body point ``r0`` of the box is at
+    ``R_yaw R_tyre R_susp r0``, of the undercarriage at ``R_yaw R_tyre r0`` (every axis
+    passes through A).  Complex-step safe.
+    """
     tr = trailer
     L = tr.kingpin_to_roll_centre_m
     T = tr.track_width_m
@@ -109,100 +266,168 @@ def residuals_w(trailer: Trailer, psi: Array, w2: Array, lateral: Array, side: A
     p = tr.roll_centre_over_undercarriage_cg_m
     q = tr.roll_centre_height_m
     g = tr.gravity_mps2
-    m_c = tr.box_mass_kg
-    m_u = tr.undercarriage_mass_kg
-    n = tr.roll_axis
-
     half_chord = 0.5 * L
 
-    theta = side * psi  # rotation angle about the A-P axis
-    cos = np.cos(theta)
-    sin = np.sin(theta)
+    # Road: vertical z, gravity -g z; horizontal forward e1h and toward the centre h.
+    if road is None or road.flat:
+        z: Vec = (0.0, 0.0, 1.0)
+        e1h: Vec = (1.0, 0.0, 0.0)
+        h: Vec = (0.0, float(side) if isinstance(side, int) else side, 0.0)
+        flat = True
+    else:
+        z = vertical_in_road(road, int(side))
+        c1 = math.sqrt(1.0 - z[0] ** 2)
+        e1h = ((1.0 - z[0] ** 2) / c1, -z[0] * z[1] / c1, -z[0] * z[2] / c1)
+        h = _scale(float(side), _xp(z, e1h))
+        flat = False
+    # Acceleration of A: omega x (omega x r_OA), eqs. (3.8), (3.29).
+    a_a = tuple(_sub(_mul(lateral, h[i]), _mul(w2, half_chord * e1h[i])) for i in range(3))
+    grav = _scale(-g, z)
 
-    # Lever arms in (U1, U2, U3), eqs. (3.27)-(3.31); r_AB's first component is -L.
-    r_ab = (-L, -side * 0.5 * T, -q - d)
-    r_ap = (-L, 0.0, -d)
-    r_bq = (0.0, side * 0.5 * T, q - p)
+    def acc(r: Vec) -> Vec:
+        """``omega x (omega x r_OX)`` for X at ``r_AX``: eqs. (3.8), (3.31) about ``z``."""
+        if flat:
+            return (_sub(a_a[0], _mul(w2, r[0])), _sub(a_a[1], _mul(w2, r[1])), 0.0)
+        zr = _dp(z, r)
+        return tuple(_sub(a_a[i], _mul(w2, _sub(r[i], _mul(z[i], zr)))) for i in range(3))
 
-    def centripetal(x_from_a: Array, y_from_a: Array) -> tuple:
-        """``omega x (omega x r_OX)`` for a point X at ``r_AX`` (x, y); eqs. (3.8), (3.31)."""
-        return (-w2 * (half_chord + x_from_a), side * lateral - w2 * y_from_a, 0.0)
+    def force(r: Vec, m: float) -> Vec:
+        """``m [omega x (omega x r_OX) - g]`` (N), eq. (3.23)."""
+        a = acc(r)
+        return tuple(_mul(m, _sub(a[i], grav[i])) for i in range(3))
 
-    # Cargo box: r_AC = R_(U-u)^T r_AC^0, eq. (3.32).
-    r_ac0 = (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m)
-    r_ac = _rotate(n, cos, sin, r_ac0)
-    acc_c = centripetal(r_ac[0], r_ac[1])
-    # r_AC x m_C [omega x (omega x r_OC) - g], with g = -g U3, eq. (3.23).
-    box_term = _cross(r_ac, (m_c * acc_c[0], m_c * acc_c[1], m_c * g))
+    # Rotations: suspension roll about A-P (eq. (3.26)), tyre roll about A-G, yaw about A.
+    theta = side * psi
+    m_box = rotation_matrix(tr.roll_axis, theta)
+    under: list[Mat] = []
+    if tyre_roll is not None:  # the axis from A to the ground under the axle centre
+        n = math.sqrt(L * L + (q + d) ** 2)
+        m_tyre = rotation_matrix((L / n, 0.0, (q + d) / n), side * tyre_roll)
+        under.append(m_tyre)
+    if shift is not None:
+        sin_yaw = -shift / L
+        cos_yaw = np.sqrt(1.0 - sin_yaw * sin_yaw)
+        m_yaw: Mat = ((cos_yaw, -sin_yaw, 0.0), (sin_yaw, cos_yaw, 0.0), (0.0, 0.0, 1.0))
+        under.insert(0, m_yaw)
+    m_under: Mat | None = None
+    for m in under:  # m_under = R_yaw R_tyre
+        m_under = m if m_under is None else _mm(m_under, m)
+    if m_under is not None:
+        m_box = _mm(m_under, m_box)
 
-    # Gyroscopic term omega x (I_C . omega) with I_C = R^T I_C^0 R, eq. (3.26).
+    def under_pt(v: Vec) -> Vec:
+        return v if m_under is None else _mv(m_under, v)
+
+    # Cargo box: r_AC = R^T r_AC^0, eq. (3.32); its load r_AC x m_C [a_C - g], eq. (3.23).
+    r_ac = _mv(m_box, (-tr.cg_long_m, tr.cg_lat_m, tr.cg_height_m))
+    box_vec = _xp(r_ac, force(r_ac, tr.box_mass_kg))
+    # Gyroscopic term omega x (I_C omega) with I_C = R^T I_C^0 R, eq. (3.26).
     i0 = tr.box_inertia_kgm2
-    e3_body = _rotate(n, cos, -sin, (0.0, 0.0, 1.0))  # R_(U-u) U3
-    i_e3_body = tuple(
-        i0[r][0] * e3_body[0] + i0[r][1] * e3_body[1] + i0[r][2] * e3_body[2] for r in range(3)
-    )
-    i_e3 = _rotate(n, cos, sin, i_e3_body)  # I_C . U3
-    gyro_c = (-w2 * i_e3[1], w2 * i_e3[0], 0.0)
-    # Undercarriage: I_Q . U3 = (I_Q13, 0, I_Q33), eq. (3.25).
-    gyro_q = (0.0, w2 * tr.undercarriage_inertia_kgm2[3], 0.0)
+    zb = _mtv(m_box, z)
+    i_zb = tuple(_add(*(_mul(i0[r][c], zb[c]) for c in range(3))) for r in range(3))
+    gyro_c = _scale(w2, _xp(z, _mv(m_box, i_zb)))
+    box_vec = _vadd(box_vec, gyro_c)
 
-    acc_q = (w2 * half_chord, side * lateral, 0.0)  # omega x (omega x r_OQ), eq. (3.29)
-    under_term = _cross(r_bq, (m_u * acc_q[0], m_u * acc_q[1], m_u * g))
-
-    # Spring moment k psi along U1, eqs. (3.12), (3.24).
-    spring = (tr.roll_stiffness_nm_per_rad * theta, 0.0, 0.0)
-
-    roll_vec = [gyro_c[i] + box_term[i] + spring[i] for i in range(3)]
-    lift_vec = [gyro_c[i] + gyro_q[i] + box_term[i] + under_term[i] for i in range(3)]
-
+    # Hung cargos, eqs. (5.15)-(5.17): the cord lies along g - a_E (the hanging solution).
     directions = []
     for cargo in tr.hung_cargos:
-        m_e = cargo.weight_n / g
-        r_as = _rotate(n, cos, sin, (-cargo.long_pos_m, cargo.lat_pos_m, cargo.height_m))
-        e = cord_direction(r_as, cargo.cord_length_m, w2, side * lateral, half_chord, g)
+        r_as = _mv(m_box, (-cargo.long_pos_m, cargo.lat_pos_m, cargo.height_m))
+        e, f_e = _cord(r_as, cargo.cord_length_m, acc, grav)
         directions.append(e)
-        acc_e = centripetal(
-            r_as[0] + cargo.cord_length_m * e[0], r_as[1] + cargo.cord_length_m * e[1]
-        )
         # r_AS x m_E [omega x (omega x r_OE) - g], eqs. (5.15), (5.16), (5.19).
-        cargo_term = _cross(r_as, (m_e * acc_e[0], m_e * acc_e[1], m_e * g))
-        for i in range(3):
-            roll_vec[i] = roll_vec[i] + cargo_term[i]
-            lift_vec[i] = lift_vec[i] + cargo_term[i]
+        cargo_term = _xp(r_as, _scale(-cargo.weight_n / g, f_e))
+        box_vec = _vadd(box_vec, cargo_term)
 
-    return Residuals(
-        roll=_dot(r_ap, roll_vec),
-        lift=_dot(r_ab, lift_vec),
-        cargo=CargoState(tuple(directions)),
+    u3 = (m_box[0][2], m_box[1][2], m_box[2][2])
+    if (
+        liquid and tr.tanks
+    ):  # quasi-static free surface, liquid CG E on its section path (liquid.py)
+        from .liquid import liquid_cg_offset
+
+        u2 = (m_box[0][1], m_box[1][1], m_box[2][1])
+        for tank in tr.tanks:
+            m_k = tank.liquid_weight_n / (g * tank.compartments)
+            for x_k in tank.compartment_long_pos_m():
+                r_s = _mv(m_box, (-x_k, tank.lat_pos_m, tank.axis_height_m))
+                o_l, o_v = 0.0 * psi, -tank.rest_cg_depth_m + 0.0 * psi
+                for _ in range(_CORD_ITERATIONS):  # contraction ~ omega^2 d / g
+                    r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
+                    a_e = acc(r_e)
+                    f = tuple(_sub(grav[i], a_e[i]) for i in range(3))
+                    n_l, n_v = liquid_cg_offset(tank, _dp(f, u2), _dp(f, u3))
+                    change = np.max(np.abs(n_l - o_l) + np.abs(n_v - o_v))
+                    o_l, o_v = n_l, n_v
+                    if change <= 1e-16 * tank.semi_axis_vert_m:
+                        break
+                r_e = tuple(r_s[i] + o_l * u2[i] + o_v * u3[i] for i in range(3))
+                tank_term = _xp(r_e, force(r_e, m_k))
+                box_vec = _vadd(box_vec, tank_term)
+
+    # eq. (3.20) [Li2001]: box moments about the A-P axis (rolled with the tyres), spring
+    # k0 (theta - lash) along U1 (r_AP . U1 = -L is invariant under the rotations), (3.24).
+    r_ap = under_pt((-L, 0.0, -d))
+    spring = theta if lash_rad == 0.0 else _spring_angle(theta, lash_rad)
+    roll = _dp(r_ap, box_vec) - L * tr.roll_stiffness_nm_per_rad * spring
+
+    # Undercarriage, eqs. (3.25), (3.29): gyroscopic omega x (I_Q omega) and its load.
+    iq11, iq22, iq33, iq13 = tr.undercarriage_inertia_kgm2
+    zu = z if m_under is None else _mtv(m_under, z)
+    izu = (
+        _add(_mul(iq11, zu[0]), _mul(iq13, zu[2])),
+        _mul(iq22, zu[1]),
+        _add(_mul(iq13, zu[0]), _mul(iq33, zu[2])),
+    )
+    gyro_q = _scale(w2, _xp(z, under_pt(izu)))
+    r_aq = under_pt((-L, 0.0, -d - p))
+    under_term = _xp(r_aq, force(r_aq, tr.undercarriage_mass_kg))
+
+    # eq. (3.19) [Li2001]: moments about the line A-B; the contact points B, B' roll with the
+    # tyres and stay on the road (no yaw: they are the axis of the yaw's lateral deflection).
+    ground = -q - d
+    b_out: Vec = (-L, -side * 0.5 * T, ground)
+    b_in: Vec = (-L, side * 0.5 * T, ground)
+    if tyre_roll is not None:
+        b_out, b_in = _mv(m_tyre, b_out), _mv(m_tyre, b_in)
+        b_out, b_in = (b_out[0], b_out[1], ground), (b_in[0], b_in[1], ground)
+    total = tuple(_add(box_vec[i], gyro_q[i], under_term[i]) for i in range(3))
+    return Moments(
+        roll=roll,
+        lift=_dp(b_out, total),
+        total=total,
+        r_ab=b_out,
+        r_ab_in=b_in,
+        box_up=u3,
+        vertical=z,
+        cargo_direction=tuple(directions),
     )
 
 
-def cord_direction(
-    r_as: tuple, length: float, w2: Array, lateral: Array, half_chord: float, g: float
-) -> tuple:
-    """Unit vector S->E of a taut cord in steady turning, eq. (5.17) in [Li2001].
+def _spring_angle(theta: Array, lash: float) -> Array:
+    """``theta`` minus the free play: zero inside ``|theta| <= lash`` (complex-step safe)."""
+    re = np.real(theta)
+    return np.where(re > lash, theta - lash, np.where(re < -lash, theta + lash, 0.0 * theta))
+
+
+def _cord(r_as: Vec, length: float, acc: Callable[[Vec], Vec], grav: Vec) -> tuple[Vec, Vec]:
+    """Unit vector S->E of a taut cord, and ``g - a_E``, eq. (5.17) in [Li2001].
 
     (5.17) says ``r_SE x m_E [omega x (omega x r_OE) - g] = 0``: the cord is parallel to
     ``g - a_E``; of the two parallel solutions the hanging one (cord in tension) is taken.
     ``a_E`` depends on E's own position, so the direction is the fixed point of
     ``e = unit(g - a_E(r_S + l e))``, a contraction with factor ``omega**2 l / g``.
     """
-    # g - a_S = (w2 (L/2 + x_S), w2 y_S - side*lateral, -g), cf. eq. (3.8).
-    cx = w2 * (half_chord + r_as[0])
-    cy = w2 * r_as[1] - lateral
-    ex: Array = 0.0 * cx
-    ey: Array = 0.0 * cy
-    norm: Array = g
+    e: Vec = (0.0, 0.0, 0.0)
+    f: Vec = grav
     for _ in range(_CORD_ITERATIONS):
-        fx = cx + w2 * length * ex
-        fy = cy + w2 * length * ey
-        norm = np.sqrt(fx * fx + fy * fy + g * g)
-        new_x, new_y = fx / norm, fy / norm
-        change = np.max(np.abs(new_x - ex) + np.abs(new_y - ey))
-        ex, ey = new_x, new_y
+        a_e = acc(tuple(_add(r_as[i], _mul(length, e[i])) for i in range(3)))
+        f = tuple(_sub(grav[i], a_e[i]) for i in range(3))
+        norm = np.sqrt(_dp(f, f))
+        new = (f[0] / norm, f[1] / norm, f[2] / norm)
+        change = np.max(np.abs(new[0] - e[0]) + np.abs(new[1] - e[1]) + np.abs(new[2] - e[2]))
+        e = new
         if change < 1e-17:
             break
-    return (ex, ey, -g / norm)
+    return e, f
 
 
 def inner_wheel_load_n(trailer: Trailer, lift_residual: Array, side: Array) -> Array:

@@ -79,15 +79,20 @@ def _accel_on_branch(
         return accel, Residuals(roll=0.0 * accel, lift=lift, cargo=r0.cargo)
     a_prev, f_prev = 1.0 + 0.0 * accel, r1.roll
     res = residuals(trailer, psi, accel, kappa, side)
+    # A converged point stops: its next secant would divide rounding noise by rounding noise
+    # (with a complex step, ~1e-23 by ~1e-23), which destroys the derivative.
+    done = np.zeros(np.shape(accel), dtype=bool)
     for _ in range(_MAX_SECANT):
         f = res.roll
         denom = f - f_prev
-        safe = np.where(np.abs(denom) > 0, denom, 1.0)
-        step = np.where(np.abs(denom) > 0, f * (accel - a_prev) / safe, 0.0)
+        live = ~done & (np.abs(denom) > 0)
+        safe = np.where(live, denom, 1.0)
+        step = np.where(live, f * (accel - a_prev) / safe, 0.0)
         a_prev, f_prev = accel, f
         accel = accel - step
         res = residuals(trailer, psi, accel, kappa, side)
-        if np.all(np.abs(np.real(step)) <= 1e-15 * (1.0 + np.abs(np.real(accel)))):
+        done = done | (np.abs(np.real(step)) <= 1e-15 * (1.0 + np.abs(np.real(accel))))
+        if np.all(done):
             break
     return accel, res
 
