@@ -74,8 +74,8 @@ def _compliance(stiffness: float) -> float:
 def extended_residuals(
     trailer: Trailer,
     psi: Array,
-    tyre_roll: Array,
-    shift: Array,
+    tyre_roll: Array | None,
+    shift: Array | None,
     accel: Array,
     kappa: Array,
     side: int,
@@ -91,10 +91,11 @@ def extended_residuals(
     psi
         Outward suspension roll of the box about the A-P axis (rad), the thesis's ``psi``.
     tyre_roll
-        Outward tyre roll ``phi_t`` of the whole trailer about the axis A-G (rad).
+        Outward tyre roll ``phi_t`` of the whole trailer about the axis A-G (rad); ``None``
+        = exactly zero (rigid tyres).
     shift
         Lateral displacement ``y_t`` of the axle relative to its contact patches along
-        ``U2`` (m); negative = to the right.
+        ``U2`` (m); negative = to the right; ``None`` = exactly zero.
     accel, kappa, side
         Lateral acceleration ``v^2/R`` (m/s^2), curvature (1/m), +1 left / -1 right.
     road
@@ -120,7 +121,7 @@ def extended_residuals(
 
 
 def close_tyre_forces(
-    trailer: Trailer, m: Moments, tyre_roll: Array, shift: Array
+    trailer: Trailer, m: Moments, tyre_roll: Array | None, shift: Array | None
 ) -> ExtendedResiduals:
     """Tyre loads from the moment balances and the tyres' compatibility equations.
 
@@ -134,10 +135,12 @@ def close_tyre_forces(
     inner = m.lift / _dot(r_ab, _cross(r_ab_in, up))
     outer = _dot(r_ab_in, total) / _dot(r_ab_in, _cross(r_ab, up))
     lateral_force = total[2] / (0.5 * (r_ab[0] + r_ab_in[0]))  # yaw balance about A
-    compat = tr.track_width_m * np.sin(tyre_roll) - _compliance(tr.tyre_vertical_stiffness_npm) * (
+    sin_t = 0.0 if tyre_roll is None else np.sin(tyre_roll)
+    compat = tr.track_width_m * sin_t - _compliance(tr.tyre_vertical_stiffness_npm) * (
         outer - inner
     )
-    lateral = shift + 0.5 * _compliance(tr.tyre_lateral_stiffness_npm) * lateral_force
+    y_t = 0.0 if shift is None else shift
+    lateral = y_t + 0.5 * _compliance(tr.tyre_lateral_stiffness_npm) * lateral_force
     return ExtendedResiduals(
         roll=m.roll,
         lift=m.lift,
@@ -159,8 +162,11 @@ def box_roll_angles(res: ExtendedResiduals, side: int) -> tuple[Array, Array]:
     vertical toward the outside of the curve; on a bank ``b`` (+ toward the centre) it is the
     road-relative roll minus ``b``: a superelevated road tilts the box inward.
     """
-    u = res.box_up
-    z = res.vertical
+    return roll_angles(res.box_up, res.vertical, side)
+
+
+def roll_angles(u: Vec, z: Vec, side: int) -> tuple[Array, Array]:
+    """:func:`box_roll_angles` from the box's up axis ``u`` and the vertical ``z`` (road frame)."""
     road = np.arctan2(-side * np.real(u[1]), np.real(u[2]))
     # Outward horizontal direction: -side (z x e1) with e1 ~ U1 (grade only tilts it).
     out = _cross((1.0, 0.0, 0.0), z)

@@ -10,15 +10,30 @@ with ``a`` given.  Every point is checked on the full equations before it is CON
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
-from .compliance import box_roll_angles, extended_residuals
-from .road import FLAT, Road, rigid_bank_ratio
-from .solve import Status, _direction_sign, _residual_scale, solve_liftoff, solve_steady
+from .compliance import box_roll_angles, extended_residuals, roll_angles
+from .equations import rotation_matrix
+from .reduced import reduce_model
+from .road import FLAT, Road, rigid_bank_ratio, vertical_in_road
+from .solve import (
+    LiftoffSolution,
+    Status,
+    _curvature,
+    _direction_sign,
+    _newton_liftoff_reduced,
+    _newton_steady,
+    _reduced_accel,
+    _residual_scale,
+    solve_liftoff,
+    solve_steady,
+    static_roll_rad,
+)
 from .trailer import HungCargo, Trailer
 
 Array = Any
@@ -53,6 +68,17 @@ def rigid_counterpart(trailer: Trailer) -> Trailer:
         tanks=(),
         hung_cargos=trailer.hung_cargos + frozen,
     )
+
+
+@functools.lru_cache(maxsize=32)
+def _rigid_liftoff(rigid: Trailer, side: int, kappa: bytes) -> LiftoffSolution:
+    """The thesis's liftoff on a flat road, the extended solve's start: the same for every
+    road, so a table over curvature x bank solves it once per direction (read-only arrays)."""
+    sol = solve_liftoff(rigid, curvature_per_m=np.frombuffer(kappa), direction=side)
+    for v in vars(sol).values():
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    return sol
 
 
 @dataclass(frozen=True)
@@ -113,18 +139,43 @@ def _equations(
     scale = _residual_scale(tr)
     w = tr.total_weight_n
     a = x[3] if accel is None else accel
-    res = extended_residuals(tr, x[0], x[1], x[2], a, kappa, side, road)
+    # A rigid direction's unknown is exactly zero: passed as None, the rotation is skipped.
+    phi = x[1] if not math.isinf(tr.tyre_vertical_stiffness_npm) else None
+    shift = x[2] if not math.isinf(tr.tyre_lateral_stiffness_npm) else None
+    res = extended_residuals(tr, x[0], phi, shift, a, kappa, side, road)
     eqs = [res.roll / scale, res.compatibility, res.lateral]
     if accel is None:
         eqs.append(res.inner_load_n / w)
     return eqs, res
 
 
+def _free_unknowns(tr: Trailer, with_accel: bool) -> tuple[int, ...]:
+    """The unknowns Newton solves for; a rigid direction's unknown is exactly zero.
+
+    With ``k_t = inf`` the compatibility equation is ``T sin(phi_t) = 0``, with ``k_y = inf``
+    the lateral one ``y_t = 0``: those stay at zero and their equations hold exactly.
+    """
+    free = [0]
+    if not math.isinf(tr.tyre_vertical_stiffness_npm):
+        free.append(1)
+    if not math.isinf(tr.tyre_lateral_stiffness_npm):
+        free.append(2)
+    if with_accel:
+        free.append(3)
+    return tuple(free)
+
+
+def _reducible(tr: Trailer) -> bool:
+    """The thesis's idealisation with fixed cargo: exact trigonometric form on any road."""
+    return tr.idealised and not tr.hung_cargos
+
+
 def _newton(
     tr: Trailer, x0: list[np.ndarray], kappa: np.ndarray, side: int, road: Road, accel: Any
 ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
     x = [np.array(v, dtype=float) for v in x0]
-    n_u = len(x)
+    free = _free_unknowns(tr, accel is None)
+    n_u = len(free)
     done = np.zeros(x[0].shape, dtype=bool)
     iters = np.zeros(x[0].shape, dtype=np.int32)
     limits = (0.05, 0.05, 0.05, None)
@@ -137,46 +188,31 @@ def _newton(
         acc_a = None if accel is None else accel[act]
         jac = np.empty((int(act.sum()), n_u, n_u))
         f0 = np.empty((int(act.sum()), n_u))
-        for j in range(n_u):
-            xc = [v + (1j * _H if i == j else 0.0) for i, v in enumerate(xa)]
+        for j, uj in enumerate(free):
+            xc = [v + (1j * _H if i == uj else 0.0) for i, v in enumerate(xa)]
             eqs, _ = _equations(tr, xc, k, side, road, acc_a)
-            for i in range(n_u):
-                jac[:, i, j] = np.imag(eqs[i]) / _H
-                f0[:, i] = np.real(eqs[i])
+            for i, ui in enumerate(free):
+                jac[:, i, j] = np.imag(eqs[ui]) / _H
+                f0[:, i] = np.real(eqs[ui])
         with np.errstate(all="ignore"):
             try:
                 step = np.linalg.solve(jac, f0[..., None])[..., 0]
             except np.linalg.LinAlgError:
                 step = np.zeros_like(f0)
         step = np.where(np.isfinite(step), step, 0.0)
-        for i in range(n_u):
-            lim = limits[i]
+        for i, ui in enumerate(free):
+            lim = limits[ui]
             s = np.clip(step[:, i], -lim, lim) if lim else step[:, i]
             if lim is None:  # acceleration: at most 20 % per step
-                s = np.clip(s, -0.2 * np.abs(xa[i]) - 1e-3, 0.2 * np.abs(xa[i]) + 1e-3)
-            x[i][act] = xa[i] - s
+                s = np.clip(s, -0.2 * np.abs(xa[ui]) - 1e-3, 0.2 * np.abs(xa[ui]) + 1e-3)
+            x[ui][act] = xa[ui] - s
             step[:, i] = s
         iters[act] += 1
-        tol = 1e-14 * np.maximum(1.0, np.abs(np.stack(xa, axis=1)))
+        tol = 1e-14 * np.maximum(1.0, np.abs(np.stack([xa[u] for u in free], axis=1)))
         small = np.all(np.abs(step) <= tol, axis=1)
         idx = np.flatnonzero(act)
         done[idx[small]] = True
     return x, done, iters
-
-
-def _kappa(radius_m: Array | None, curvature_per_m: Array | None) -> np.ndarray:
-    if (radius_m is None) == (curvature_per_m is None):
-        raise ValueError("give exactly one of radius_m and curvature_per_m")
-    if radius_m is not None:
-        r = np.asarray(radius_m, dtype=float)
-        if np.any(r <= 0) or np.any(np.isnan(r)):
-            raise ValueError("radius_m must be positive")
-        with np.errstate(divide="ignore"):
-            return np.asarray(1.0 / r, dtype=float)
-    k = np.asarray(curvature_per_m, dtype=float)
-    if np.any(k < 0) or np.any(np.isnan(k)):
-        raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
-    return k
 
 
 def solve_liftoff_extended(
@@ -193,27 +229,30 @@ def solve_liftoff_extended(
     liftoff (tests/model/test_compliance.py, 1e-9 relative).
     """
     side = _direction_sign(direction)
-    kappa = _kappa(radius_m, curvature_per_m)
+    kappa = _curvature(radius_m, curvature_per_m)
     shape = kappa.shape
     k = kappa.reshape(-1)
-    rigid = solve_liftoff(rigid_counterpart(trailer), curvature_per_m=k, direction=side)
+    rigid = _rigid_liftoff(rigid_counterpart(trailer), side, k.tobytes())
     status = rigid.status.astype(np.int8).copy()
     ok = rigid.converged
     g = trailer.gravity_mps2
     s_thr = rigid.lateral_accel_mps2 / g
     with np.errstate(invalid="ignore"):
-        a0 = g * np.where(
-            ok, np.vectorize(rigid_bank_ratio)(np.where(ok, s_thr, 0.3), road.bank_rad), np.nan
-        )
+        a0 = g * np.where(ok, rigid_bank_ratio(np.where(ok, s_thr, 0.3), road.bank_rad), np.nan)
     psi0 = rigid.roll_rad + trailer.lash_rad
     n = k.size
     out = {key: np.full(n, np.nan) for key in ("psi", "phi", "y", "a", "road", "grav")}
     iters = np.zeros(n, dtype=np.int32)
     if ok.any():
         zeros = np.zeros(int(ok.sum()))
-        x, done, it = _newton(
-            trailer, [psi0[ok], zeros, zeros.copy(), a0[ok]], k[ok], side, road, None
-        )
+        if _reducible(trailer):  # Newton in psi alone on the exact reduced form of the road
+            model = reduce_model(trailer, side, road)
+            p, done, it = _newton_liftoff_reduced(model, k[ok], psi0[ok])
+            x = [p, zeros, zeros.copy(), _reduced_accel(model, p, k[ok])]
+        else:
+            x, done, it = _newton(
+                trailer, [psi0[ok], zeros, zeros.copy(), a0[ok]], k[ok], side, road, None
+            )
         eqs, res = _equations(trailer, x, k[ok], side, road, None)
         good = done & (x[3] > 0) & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
         idx = np.flatnonzero(ok)
@@ -264,6 +303,9 @@ def solve_steady_extended(
     shape = a.shape
     a = a.reshape(-1).copy()
     k = k.reshape(-1).copy()
+    zeros = np.zeros(a.shape)
+    if _reducible(trailer):
+        return _steady_reduced(trailer, a, k, side, road, roll_guess_rad, shape)
     rigid = solve_steady(
         rigid_counterpart(trailer),
         lateral_accel_mps2=a,
@@ -274,7 +316,6 @@ def solve_steady_extended(
     status = rigid.status.astype(np.int8).copy()
     usable = (status == Status.CONVERGED) | (status == Status.LIFTED)
     base = np.where(usable, rigid.roll_rad, 0.0)
-    zeros = np.zeros(a.shape)
     # With lash the box rests on the outward stop in a turn (psi > lash); where that branch
     # does not exist yet (an inboard offset holds the box on the inward stop), retry there.
     x, done, _ = _newton(
@@ -302,6 +343,17 @@ def solve_steady_extended(
     new[good & (load < 0)] = Status.LIFTED
     status = np.where(usable, new, status).astype(np.int8)
     rr, rg = box_roll_angles(res, side)
+    return _steady_result(x, rr, rg, load, status, shape)
+
+
+def _steady_result(
+    x: list[np.ndarray],
+    rr: np.ndarray,
+    rg: np.ndarray,
+    load: np.ndarray,
+    status: np.ndarray,
+    shape: tuple[int, ...],
+) -> ExtendedSteady:
     nan = ~np.isin(status, (Status.CONVERGED, Status.LIFTED))
 
     def out(v: np.ndarray) -> np.ndarray:
@@ -315,3 +367,47 @@ def solve_steady_extended(
         inner_wheel_load_n=out(load),
         status=status.reshape(shape),
     )
+
+
+def _steady_reduced(
+    trailer: Trailer,
+    a: np.ndarray,
+    k: np.ndarray,
+    side: int,
+    road: Road,
+    roll_guess_rad: Array | None,
+    shape: tuple[int, ...],
+) -> ExtendedSteady:
+    """Steady roll of the thesis's idealisation (fixed cargo) on a road, on the reduced form.
+
+    Newton in ``psi`` on the exact trigonometric form of (3.20) for that road; the inner-wheel
+    load from the same form of (3.19), as :func:`~liftoff_model.solve.solve_steady` does on a
+    flat road with the thesis's equations.  The form is exact (checked when it is fitted,
+    :func:`~liftoff_model.reduced.reduce_model`); tests/model/test_banked_table.py compares it
+    with the full equations at sampled grid points.
+    """
+    n = a.size
+    try:
+        psi0 = static_roll_rad(trailer, side)
+    except ValueError:
+        nan = np.full(shape, np.nan)
+        status = np.full(shape, Status.STATICALLY_UNSTABLE, np.int8)
+        return ExtendedSteady(nan, nan, nan, nan, nan, status)
+    if roll_guess_rad is None:
+        start = np.full(n, psi0)
+    else:
+        start = np.broadcast_to(np.asarray(roll_guess_rad, float), shape).reshape(-1).copy()
+    model = reduce_model(trailer, side, road)
+    coef = model.coefficients(a, k)
+    psi, done = _newton_steady(trailer, model, start, a, k, side, coef[0])
+    theta = side * psi
+    roll, lift = model.values(coef, theta)
+    good = done & (np.abs(roll) <= 1e-9 * _residual_scale(trailer))
+    load = -lift / (side * trailer.kingpin_to_roll_centre_m * trailer.track_width_m)
+    status = np.where(good, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
+    status[good & (load < 0)] = Status.LIFTED
+    status[k > 2.0 / trailer.kingpin_to_roll_centre_m] = Status.RADIUS_TOO_SMALL
+    r = rotation_matrix(trailer.roll_axis, theta)
+    rr, rg = roll_angles((r[0][2], r[1][2], r[2][2]), vertical_in_road(road, side), side)
+    zeros = np.zeros(n)
+    return _steady_result([psi, zeros], rr, rg, load, status, shape)

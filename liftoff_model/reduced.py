@@ -9,7 +9,7 @@ plus the spring term ``k0 theta`` of (3.24); and it is linear in the two path qu
     residual = P0(theta) + omega**2 Pw(theta) + omega**2 sqrt(R**2 - (L/2)**2) Pl(theta)
 
 with each ``P`` a combination of ``1, cos, sin, cos 2theta, sin 2theta, theta``.  The
-coefficients are obtained once per trailer by sampling :func:`residuals_w` on a uniform
+coefficients are obtained once per trailer by sampling the moment balances on a uniform
 grid of ``theta`` (where this basis is orthogonal up to the linear term) and solving the
 least-squares system, which is exact up to rounding because the basis is complete; the fit
 error is checked.  Newton's method on the reduced form then costs a few array operations.
@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from .equations import residuals_w
+from .equations import moment_balances
+from .road import Road
 from .trailer import Trailer
 
 Array = Any
@@ -68,17 +69,49 @@ class ReducedModel:
 
     def parts(self, theta: Array, derivative: bool = False) -> np.ndarray:
         """Values (or theta-derivatives) of the six polynomials, shape (2, 3, ...)."""
-        b = _dbasis(theta) if derivative else basis(theta)
-        return np.einsum("epk,k...->ep...", self.coef, np.asarray(b))
+        b = np.asarray(_dbasis(theta) if derivative else basis(theta))
+        flat = self.coef.reshape(6, 6) @ b.reshape(6, -1)
+        return flat.reshape((2, 3, *b.shape[1:]))
+
+    def coefficients(self, accel: np.ndarray, kappa: np.ndarray) -> np.ndarray:
+        """Per-point basis coefficients of both equations at ``(a, kappa)``, shape (2, 6, n).
+
+        ``P0 + omega**2 Pw + omega**2 sqrt(R^2 - (L/2)^2) Pl`` combined once per point;
+        index 0 = roll (3.20), 1 = lift (3.19).
+        """
+        w2, lat = self.path(accel, kappa)
+        path = np.stack((np.ones_like(w2), w2, lat)).reshape(3, -1)
+        per_point = self.coef.transpose(0, 2, 1).reshape(12, 3) @ path
+        return per_point.reshape((2, 6, *np.shape(w2)))
+
+    @staticmethod
+    def equation(c: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """An equation and its theta-derivative from per-point coefficients ``c`` (6, n)."""
+        cos, sin = np.cos(theta), np.sin(theta)
+        cos2, sin2 = cos * cos - sin * sin, 2.0 * sin * cos
+        f = c[0] + c[1] * cos + c[2] * sin + c[3] * cos2 + c[4] * sin2 + c[5] * theta
+        df = c[2] * cos - c[1] * sin + 2.0 * (c[4] * cos2 - c[3] * sin2) + c[5]
+        return f, df
+
+    @staticmethod
+    def values(c: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """The equations of per-point coefficients ``c`` (m, 6, n) at ``theta``, shape (m, n)."""
+        cos, sin = np.cos(theta), np.sin(theta)
+        b = np.stack((np.ones_like(theta), cos, sin, cos * cos - sin * sin, 2.0 * sin * cos, theta))
+        return np.asarray(np.einsum("mkn,kn->mn", c, b))
 
     def path(self, accel: Array, kappa: Array) -> tuple[Array, Array]:
         """``(omega**2, omega**2 sqrt(R^2 - (L/2)^2))`` from lateral accel and curvature."""
         return accel * kappa, accel * np.sqrt(1.0 - (kappa * self.half_chord_m) ** 2)
 
 
-@functools.lru_cache(maxsize=64)
-def reduce_model(trailer: Trailer, side: int) -> ReducedModel:
+@functools.lru_cache(maxsize=256)
+def reduce_model(trailer: Trailer, side: int, road: Road | None = None) -> ReducedModel:
     """Fit the exact trigonometric-polynomial form of (3.19)-(3.20) for ``side`` (+1/-1).
+
+    With a ``road`` (bank, grade) the thesis's rigid trailer keeps the same form: gravity and
+    the yaw axis only change direction, every term stays at most bilinear in the rotated
+    vectors (:func:`~liftoff_model.equations.moment_balances`).
 
     Raises
     ------
@@ -90,9 +123,9 @@ def reduce_model(trailer: Trailer, side: int) -> ReducedModel:
     theta = np.linspace(-np.pi, np.pi, _N_SAMPLES, endpoint=False)
     design = np.stack(basis(theta), axis=1)
     coef = np.empty((2, 3, 6))
-    base = residuals_w(trailer, side * theta, 0.0, 0.0, side)
+    base = moment_balances(trailer, side * theta, 0.0, 0.0, side, road=road)
     for part, (w2, lat) in enumerate(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))):
-        res = residuals_w(trailer, side * theta, w2, lat, side)
+        res = moment_balances(trailer, side * theta, w2, lat, side, road=road)
         values = (res.roll - base.roll, res.lift - base.lift) if part else (res.roll, res.lift)
         for e, y in enumerate(values):
             y = np.broadcast_to(y, theta.shape)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from typing import Any
 
 from .errors import LiftoffError
 
@@ -80,7 +81,10 @@ def parse_angle(text: str | float) -> float:
     return value
 
 
-def rigid_bank_ratio(static_threshold_g: float, bank_rad: float) -> float:
-    """Single-plane rigid reference ``v^2 / (g R) = (S + tan b) / (1 - S tan b)``."""
+def rigid_bank_ratio(static_threshold_g: Any, bank_rad: float) -> Any:
+    """Single-plane rigid reference ``v^2 / (g R) = (S + tan b) / (1 - S tan b)``.
+
+    ``static_threshold_g`` may be a float or a numpy array (elementwise).
+    """
     tb = math.tan(bank_rad)
     return (static_threshold_g + tb) / (1.0 - static_threshold_g * tb)

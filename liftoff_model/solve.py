@@ -13,6 +13,7 @@ radius without a solution: it says so in ``status``.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -30,6 +31,8 @@ Array = Any
 _H = 1e-30  # complex step
 _MAX_NEWTON = 60
 _MAX_SECANT = 30
+#: A Newton step on the exact reduced form below which the next one is below rounding (rad).
+_QUADRATIC_STOP_RAD = 1e-9
 _SCAN_STEP_RAD = math.radians(0.25)
 _SCAN_SPAN_RAD = math.radians(60.0)
 
@@ -103,6 +106,7 @@ def _lift_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tu
     return res.lift, accel
 
 
+@functools.lru_cache(maxsize=256)
 def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
     """Outward roll at rest, ``a = 0`` in (3.20) (rad); nonzero only with lateral offsets.
 
@@ -195,6 +199,7 @@ class LiftoffPoint:
         return self.status == Status.CONVERGED
 
 
+@functools.lru_cache(maxsize=1024)
 def _bracket_root(trailer: Trailer, kappa: float, side: int) -> tuple[Status, float]:
     """Robust scalar solve: scan the steady branch from rest for the first liftoff root."""
     try:
@@ -290,6 +295,22 @@ def _reduced_accel(model: ReducedModel, psi: np.ndarray, kappa: np.ndarray) -> n
     return -P[0, 0] / (P[0, 1] * w2 + P[0, 2] * lat)
 
 
+def _curvature(radius_m: Array | None, curvature_per_m: Array | None) -> np.ndarray:
+    """Curvature ``1 / R`` (1/m) from exactly one of a radius and a curvature, checked."""
+    if (radius_m is None) == (curvature_per_m is None):
+        raise ValueError("give exactly one of radius_m and curvature_per_m")
+    if radius_m is not None:
+        r = np.asarray(radius_m, dtype=float)
+        if np.any(r <= 0) or np.any(np.isnan(r)):
+            raise ValueError("radius_m must be positive")
+        with np.errstate(divide="ignore"):
+            return np.asarray(1.0 / r, dtype=float)
+    k = np.asarray(curvature_per_m, dtype=float)
+    if np.any(k < 0) or np.any(np.isnan(k)):
+        raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    return k
+
+
 def _residual_scale(trailer: Trailer) -> float:
     """Size of the terms of (3.19)-(3.20) (N m^2), for convergence checks."""
     return (
@@ -333,18 +354,7 @@ def solve_liftoff(
     side = _direction_sign(direction)
     if not trailer.idealised or road is not None:
         return _extended_solution(trailer, radius_m, curvature_per_m, side, road)
-    if (radius_m is None) == (curvature_per_m is None):
-        raise ValueError("give exactly one of radius_m and curvature_per_m")
-    if radius_m is not None:
-        r = np.asarray(radius_m, dtype=float)
-        if np.any(r <= 0) or np.any(np.isnan(r)):
-            raise ValueError("radius_m must be positive")
-        with np.errstate(divide="ignore"):
-            kappa = 1.0 / r
-    else:
-        kappa = np.asarray(curvature_per_m, dtype=float)
-        if np.any(kappa < 0) or np.any(np.isnan(kappa)):
-            raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    kappa = _curvature(radius_m, curvature_per_m)
     shape = kappa.shape
     k = kappa.reshape(-1)
     n = k.size
@@ -551,34 +561,63 @@ def solve_steady(
         psi = np.full(a.shape, psi0)
     else:
         psi = np.broadcast_to(np.asarray(roll_guess_rad, float), shape).reshape(-1).copy()
-    done = np.zeros(a.shape, dtype=bool)
-    tol = 8 * np.finfo(float).eps
     model = None if trailer.hung_cargos else reduce_model(trailer, side)
-    for _ in range(_MAX_NEWTON):
-        act = ~done
-        if not act.any():
-            break
-        if model is None:
-            r = residuals(trailer, psi[act] + 1j * _H, a[act], k[act], side).roll
-            step = np.real(r) / (np.imag(r) / _H)
-        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl)
-            th = side * psi[act]
-            w2, lat = model.path(a[act], k[act])
-            P, D = model.parts(th), model.parts(th, derivative=True)
-            f = P[0, 0] + P[0, 1] * w2 + P[0, 2] * lat
-            df = D[0, 0] + D[0, 1] * w2 + D[0, 2] * lat
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = side * f / df
-        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
-        psi[act] -= step
-        idx = np.flatnonzero(act)
-        done[idx[np.abs(step) <= tol * np.maximum(1.0, np.abs(psi[act]))]] = True
+    psi, done = _newton_steady(trailer, model, psi, a, k, side)
     res = residuals(trailer, psi, a, k, side)
     load = np.real(inner_wheel_load_n(trailer, res.lift, side))
     status = np.where(done, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
     status[done & (load < 0)] = Status.LIFTED
     status[k > 2.0 / trailer.kingpin_to_roll_centre_m] = Status.RADIUS_TOO_SMALL
     return SteadyState(psi.reshape(shape), load.reshape(shape), status.reshape(shape))
+
+
+def _newton_steady(
+    trailer: Trailer,
+    model: ReducedModel | None,
+    psi: np.ndarray,
+    a: np.ndarray,
+    k: np.ndarray,
+    side: int,
+    coef: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton on the roll equation (3.20) for ``psi`` at given ``(a, kappa)``, vectorised.
+
+    On the exact reduced form when ``model`` is given (fixed cargo; its road is the model's;
+    ``coef`` its per-point coefficients if already at hand), else on the full residuals with
+    a complex-step derivative (hung cargo, flat road).  On the reduced form a point stops
+    after a step below ``_QUADRATIC_STOP_RAD`` (Newton's error after it is ~ step^2 ~ 1e-18,
+    below rounding), on the full residuals after a step at rounding level.
+    """
+    psi = psi.copy()
+    done = np.zeros(a.shape, dtype=bool)
+    tol = 8 * np.finfo(float).eps
+    if model is not None and coef is None:
+        coef = model.coefficients(a, k)[0]
+    for _ in range(_MAX_NEWTON):
+        act = ~done
+        if not act.any():
+            break
+        every = bool(act.all())
+        p_act = psi if every else psi[act]
+        if model is None:
+            r = residuals(trailer, p_act + 1j * _H, a[act], k[act], side).roll
+            step = np.real(r) / (np.imag(r) / _H)
+            stop = tol * np.maximum(1.0, np.abs(p_act))
+        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl)
+            assert coef is not None
+            f, df = model.equation(coef if every else coef[:, act], side * p_act)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = side * f / df
+            stop = _QUADRATIC_STOP_RAD
+        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
+        small = np.abs(step) <= stop
+        if every:
+            psi -= step
+            done = small
+        else:
+            psi[act] = p_act - step
+            done[np.flatnonzero(act)[small]] = True
+    return psi, done
 
 
 def steady_roll(

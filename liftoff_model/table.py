@@ -500,6 +500,7 @@ def build_table(
             f"min radius {min_radius_m:g} m: must exceed L/2 = {trailer.min_radius_m:g} m"
         )
     road = None if road_bank_rad is None else Road(bank_rad=road_bank_rad)
+    bank = 0.0 if road_bank_rad is None else road_bank_rad
     kappa = curvature_grid(min_radius_m, intervals)
     frac = np.linspace(0.0, MAX_ACCEL_FRACTION, fractions)
     tabs = []
@@ -508,7 +509,10 @@ def build_table(
         a_lift = np.where(sol.converged, sol.lateral_accel_mps2, np.nan)
         acc = a_lift[:, None] * frac[None, :]
         kk = np.broadcast_to(kappa[:, None], acc.shape)
-        guess = np.where(np.isfinite(sol.roll_rad), sol.roll_rad, 0.0)[:, None] * frac[None, :]
+        # Start the roll at the fraction of the liftoff roll; on a bank the table's roll is
+        # relative to gravity, the suspension roll psi ~ relative to the road: + bank.
+        roll0 = np.where(np.isfinite(sol.roll_rad), sol.roll_rad, 0.0) + bank
+        guess = roll0[:, None] * frac[None, :]
         ok = np.isfinite(acc)
         steady = np.full(acc.shape, np.nan)
         if ok.any():
@@ -532,5 +536,4 @@ def build_table(
                 steady,
             )
         )
-    bank = 0.0 if road_bank_rad is None else road_bank_rad
     return LiftoffTable(trailer, kappa, frac, tabs[0], tabs[1], road_bank_rad=bank)
