@@ -40,6 +40,8 @@ Array = Any
 
 _H = 1e-30
 _MAX_NEWTON = 60
+#: A reused Jacobian is kept while each step is at most this fraction of the previous one.
+_CHORD_CONTRACTION = 0.1
 
 
 def rigid_counterpart(trailer: Trailer) -> Trailer:
@@ -173,11 +175,22 @@ def _reducible(tr: Trailer) -> bool:
 def _newton(
     tr: Trailer, x0: list[np.ndarray], kappa: np.ndarray, side: int, road: Road, accel: Any
 ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Newton's method with complex-step Jacobians, reused while they contract (chord steps).
+
+    A point's Jacobian is evaluated at its first iteration and again only when its step did
+    not shrink by ``_CHORD_CONTRACTION``; in between each iteration costs one real evaluation
+    instead of one complex evaluation per unknown.  The root does not depend on the Jacobian
+    (only the convergence rate does): every point still stops on a step at rounding level.
+    """
     x = [np.array(v, dtype=float) for v in x0]
     free = _free_unknowns(tr, accel is None)
     n_u = len(free)
-    done = np.zeros(x[0].shape, dtype=bool)
-    iters = np.zeros(x[0].shape, dtype=np.int32)
+    n = x[0].shape[0]
+    done = np.zeros(n, dtype=bool)
+    iters = np.zeros(n, dtype=np.int32)
+    inv = np.zeros((n, n_u, n_u))  # inverse Jacobian per point
+    fresh = np.ones(n, dtype=bool)  # needs a new Jacobian at its next iteration
+    last = np.full(n, np.inf)  # size of the previous step (scaled)
     limits = (0.05, 0.05, 0.05, None)
     for _ in range(_MAX_NEWTON):
         act = ~done
@@ -186,19 +199,35 @@ def _newton(
         xa = [v[act] for v in x]
         k = kappa[act]
         acc_a = None if accel is None else accel[act]
-        jac = np.empty((int(act.sum()), n_u, n_u))
         f0 = np.empty((int(act.sum()), n_u))
-        for j, uj in enumerate(free):
-            xc = [v + (1j * _H if i == uj else 0.0) for i, v in enumerate(xa)]
-            eqs, _ = _equations(tr, xc, k, side, road, acc_a)
+        jac_pts = fresh[act]
+        if jac_pts.any():
+            jac = np.empty((int(jac_pts.sum()), n_u, n_u))
+            xj = [v[jac_pts] for v in xa]
+            kj = k[jac_pts]
+            acc_j = None if acc_a is None else acc_a[jac_pts]
+            for j, uj in enumerate(free):
+                xc = [v + (1j * _H if i == uj else 0.0) for i, v in enumerate(xj)]
+                eqs, _ = _equations(tr, xc, kj, side, road, acc_j)
+                for i, ui in enumerate(free):
+                    jac[:, i, j] = np.imag(eqs[ui]) / _H
+                    f0[jac_pts, i] = np.real(eqs[ui])
+            with np.errstate(all="ignore"):
+                try:
+                    ij = np.linalg.inv(jac)
+                except np.linalg.LinAlgError:
+                    ij = np.stack([_safe_inv(m) for m in jac])
+            idx_j = np.flatnonzero(act)[jac_pts]
+            inv[idx_j] = ij
+            fresh[idx_j] = False
+        if not jac_pts.all():
+            rest = ~jac_pts
+            xr = [v[rest] for v in xa]
+            eqs, _ = _equations(tr, xr, k[rest], side, road, None if acc_a is None else acc_a[rest])
             for i, ui in enumerate(free):
-                jac[:, i, j] = np.imag(eqs[ui]) / _H
-                f0[:, i] = np.real(eqs[ui])
+                f0[rest, i] = np.real(eqs[ui])
         with np.errstate(all="ignore"):
-            try:
-                step = np.linalg.solve(jac, f0[..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = np.zeros_like(f0)
+            step = np.einsum("nij,nj->ni", inv[act], f0)
         step = np.where(np.isfinite(step), step, 0.0)
         for i, ui in enumerate(free):
             lim = limits[ui]
@@ -208,11 +237,44 @@ def _newton(
             x[ui][act] = xa[ui] - s
             step[:, i] = s
         iters[act] += 1
-        tol = 1e-14 * np.maximum(1.0, np.abs(np.stack([xa[u] for u in free], axis=1)))
-        small = np.all(np.abs(step) <= tol, axis=1)
+        scale = np.maximum(1.0, np.abs(np.stack([xa[u] for u in free], axis=1)))
+        size = np.max(np.abs(step) / scale, axis=1)
         idx = np.flatnonzero(act)
-        done[idx[small]] = True
+        done[idx[size <= 1e-14]] = True
+        fresh[idx[size > _CHORD_CONTRACTION * last[act]]] = True
+        last[idx] = size
     return x, done, iters
+
+
+def _tyre_start(
+    tr: Trailer, x: list[np.ndarray], kappa: np.ndarray, side: int, road: Road, accel: Any = None
+) -> list[np.ndarray]:
+    """Newton's start with the tyre deflections of the start's own tyre forces.
+
+    From rigid tyres (``phi_t = y_t = 0``): ``sin(phi_t) = (N_o - N_i) / (k_t T)`` and
+    ``y_t = -F_y / (2 k_y)`` with the loads of the moment balances there (one evaluation).
+    """
+    free = _free_unknowns(tr, accel is None)
+    if 1 not in free and 2 not in free:
+        return x
+    _, res = _equations(tr, x, kappa, side, road, accel)
+    out = list(x)
+    if 1 in free:
+        sin_t = (res.outer_load_n - res.inner_load_n) / (
+            tr.tyre_vertical_stiffness_npm * tr.track_width_m
+        )
+        out[1] = np.where(np.isfinite(sin_t), np.arcsin(np.clip(sin_t, -0.5, 0.5)), 0.0)
+    if 2 in free:
+        y_t = -res.lateral_force_n / (2.0 * tr.tyre_lateral_stiffness_npm)
+        out[2] = np.where(np.isfinite(y_t), y_t, 0.0)
+    return out
+
+
+def _safe_inv(m: np.ndarray) -> np.ndarray:
+    try:
+        return np.asarray(np.linalg.inv(m))
+    except np.linalg.LinAlgError:
+        return np.zeros_like(m)
 
 
 def solve_liftoff_extended(
@@ -250,9 +312,8 @@ def solve_liftoff_extended(
             p, done, it = _newton_liftoff_reduced(model, k[ok], psi0[ok])
             x = [p, zeros, zeros.copy(), _reduced_accel(model, p, k[ok])]
         else:
-            x, done, it = _newton(
-                trailer, [psi0[ok], zeros, zeros.copy(), a0[ok]], k[ok], side, road, None
-            )
+            start = _tyre_start(trailer, [psi0[ok], zeros, zeros.copy(), a0[ok]], k[ok], side, road)
+            x, done, it = _newton(trailer, start, k[ok], side, road, None)
         eqs, res = _equations(trailer, x, k[ok], side, road, None)
         good = done & (x[3] > 0) & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
         idx = np.flatnonzero(ok)
@@ -318,9 +379,8 @@ def solve_steady_extended(
     base = np.where(usable, rigid.roll_rad, 0.0)
     # With lash the box rests on the outward stop in a turn (psi > lash); where that branch
     # does not exist yet (an inboard offset holds the box on the inward stop), retry there.
-    x, done, _ = _newton(
-        trailer, [base + trailer.lash_rad * (a > 0), zeros, zeros.copy()], k, side, road, a
-    )
+    start = [base + trailer.lash_rad * (a > 0), zeros, zeros.copy()]
+    x, done, _ = _newton(trailer, _tyre_start(trailer, start, k, side, road, a), k, side, road, a)
     eqs, res = _equations(trailer, x, k, side, road, a)
     good = done & np.all([np.abs(e) <= 1e-9 for e in eqs], axis=0)
     if trailer.lash_rad > 0 and not good.all():
