@@ -122,19 +122,25 @@ def reduce_model(trailer: Trailer, side: int, road: Road | None = None) -> Reduc
         raise ValueError("the reduction holds for fixed cargo only")
     theta = np.linspace(-np.pi, np.pi, _N_SAMPLES, endpoint=False)
     design = np.stack(basis(theta), axis=1)
-    coef = np.empty((2, 3, 6))
-    base = moment_balances(trailer, side * theta, 0.0, 0.0, side, road=road)
-    for part, (w2, lat) in enumerate(((0.0, 0.0), (1.0, 0.0), (0.0, 1.0))):
-        res = moment_balances(trailer, side * theta, w2, lat, side, road=road)
-        values = (res.roll - base.roll, res.lift - base.lift) if part else (res.roll, res.lift)
-        for e, y in enumerate(values):
-            y = np.broadcast_to(y, theta.shape)
-            c, *_ = np.linalg.lstsq(design, y, rcond=None)
-            err = np.max(np.abs(design @ c - y))
-            # Rounding of the differences is relative to the full residual, not to y.
-            ref = (base.roll, base.lift)[e] if part else 0.0
-            scale = max(np.max(np.abs(y)), np.max(np.abs(ref)), 1.0)
-            if err > _FIT_TOL * scale:
-                raise ValueError(f"trigonometric reduction not exact (error {err / scale:.1e})")
-            coef[e, part] = c
+    # One evaluation at the three path points (0, 0), (1, 0), (0, 1) side by side.
+    th3 = np.tile(side * theta, 3)
+    w2 = np.repeat([0.0, 1.0, 0.0], theta.size)
+    lat = np.repeat([0.0, 0.0, 1.0], theta.size)
+    res = moment_balances(trailer, th3, w2, lat, side, road=road)
+    values = np.empty((theta.size, 6))  # columns: (equation, part)
+    refs = np.zeros(6)
+    for e, full in enumerate((res.roll, res.lift)):
+        y = np.broadcast_to(full, th3.shape).reshape(3, theta.size)
+        values[:, 3 * e] = y[0]
+        # Rounding of the differences is relative to the full residual, not to y.
+        values[:, 3 * e + 1] = y[1] - y[0]
+        values[:, 3 * e + 2] = y[2] - y[0]
+        refs[3 * e + 1 : 3 * e + 3] = np.max(np.abs(y[0]))
+    c, *_ = np.linalg.lstsq(design, values, rcond=None)
+    err = np.max(np.abs(design @ c - values), axis=0)
+    scale = np.maximum(np.maximum(np.max(np.abs(values), axis=0), refs), 1.0)
+    if np.any(err > _FIT_TOL * scale):
+        worst = float(np.max(err / scale))
+        raise ValueError(f"trigonometric reduction not exact (error {worst:.1e})")
+    coef = c.T.reshape(2, 3, 6)
     return ReducedModel(side, coef, 0.5 * trailer.kingpin_to_roll_centre_m)
