@@ -3,9 +3,15 @@
 Unknowns of a liftoff point: suspension roll ``psi``, tyre roll ``phi_t``, axle shift ``y_t``
 and lateral acceleration ``a``; equations: extended (3.20), tyre compatibility, lateral tyre
 deflection and ``N_i = 0`` (extended (3.19)).  Newton's method, vectorised over curvature,
-with complex-step Jacobians, started from the thesis's rigid solution of the same trailer
-(liquid frozen at its rest position).  Sub-liftoff steady state: the first three equations
-with ``a`` given.  Every point is checked on the full equations before it is CONVERGED.
+with complex-step Jacobians reused while they contract (chord steps), started from the
+thesis's rigid solution of the same trailer on a flat road (liquid frozen at its rest
+position) with the tyre deflections of its loads.  A rigid direction's unknown (``k_t`` or
+``k_y`` infinite) is exactly zero and not iterated.  The thesis's idealisation with fixed
+cargo on a banked road keeps the exact trigonometric form of [Li2001]'s equations
+(:mod:`liftoff_model.reduced`, fitted for that road): Newton in ``psi`` alone.  Sub-liftoff
+steady state: the first three equations with ``a`` given.  Every liftoff point is checked on
+the full equations before it is CONVERGED; a steady point too, except on the exact reduced
+form (as :func:`~liftoff_model.solve.solve_steady` on a flat road).
 """
 
 from __future__ import annotations
@@ -240,7 +246,12 @@ def _newton(
         scale = np.maximum(1.0, np.abs(np.stack([xa[u] for u in free], axis=1)))
         size = np.max(np.abs(step) / scale, axis=1)
         idx = np.flatnonzero(act)
-        done[idx[size <= 1e-14]] = True
+        # Converged: a step at rounding level, or a contracting one whose remaining error
+        # (at most rate / (1 - rate) of this step, the rate measured on the last two) is.
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rate = size / last[act]
+        left = np.where(np.isfinite(last[act]) & (rate <= 0.5), size * rate / (1 - rate), np.inf)
+        done[idx[(size <= 1e-14) | (left <= 1e-16)]] = True
         fresh[idx[size > _CHORD_CONTRACTION * last[act]]] = True
         last[idx] = size
     return x, done, iters
