@@ -250,7 +250,9 @@ def _newton(
         # (at most rate / (1 - rate) of this step, the rate measured on the last two) is.
         with np.errstate(invalid="ignore", divide="ignore"):
             rate = size / last[act]
-        left = np.where(np.isfinite(last[act]) & (rate <= 0.5), size * rate / (1 - rate), np.inf)
+            left = np.where(
+                np.isfinite(last[act]) & (rate <= 0.5), size * rate / (1 - rate), np.inf
+            )
         done[idx[(size <= 1e-14) | (left <= 1e-16)]] = True
         fresh[idx[size > _CHORD_CONTRACTION * last[act]]] = True
         last[idx] = size
