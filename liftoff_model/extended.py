@@ -48,6 +48,8 @@ _H = 1e-30
 _MAX_NEWTON = 60
 #: A reused Jacobian is kept while each step is at most this fraction of the previous one.
 _CHORD_CONTRACTION = 0.1
+#: Steady state: points (sorted by lateral acceleration) sharing one first Jacobian.
+_SHARED_JACOBIAN = 32
 
 
 def rigid_counterpart(trailer: Trailer) -> Trailer:
@@ -185,8 +187,11 @@ def _newton(
 
     A point's Jacobian is evaluated at its first iteration and again only when its step did
     not shrink by ``_CHORD_CONTRACTION``; in between each iteration costs one real evaluation
-    instead of one complex evaluation per unknown.  The root does not depend on the Jacobian
-    (only the convergence rate does): every point still stops on a step at rounding level.
+    instead of one complex evaluation per unknown.  With ``accel`` given (steady state) the
+    first Jacobians are evaluated at one point in ``_SHARED_JACOBIAN`` of nearly equal lateral
+    acceleration and shared (a point whose steps then do not contract gets its own).  The root
+    does not depend on the Jacobian (only the convergence rate does): every point still stops
+    on a step at rounding level.
     """
     x = [np.array(v, dtype=float) for v in x0]
     free = _free_unknowns(tr, accel is None)
@@ -198,6 +203,15 @@ def _newton(
     fresh = np.ones(n, dtype=bool)  # needs a new Jacobian at its next iteration
     last = np.full(n, np.inf)  # size of the previous step (scaled)
     limits = (0.05, 0.05, 0.05, None)
+    share = None  # steady state: the first Jacobian shared by points of nearly equal a
+    if accel is not None and n >= 4 * _SHARED_JACOBIAN:
+        order = np.argsort(accel, kind="stable")
+        pick = np.minimum((np.arange(n) // _SHARED_JACOBIAN) * _SHARED_JACOBIAN, n - 1)
+        pick = np.minimum(pick + _SHARED_JACOBIAN // 2, n - 1)
+        share = np.empty(n, dtype=np.intp)
+        share[order] = order[pick]
+        fresh[:] = False
+        fresh[share] = True
     for _ in range(_MAX_NEWTON):
         act = ~done
         if not act.any():
@@ -226,6 +240,9 @@ def _newton(
             idx_j = np.flatnonzero(act)[jac_pts]
             inv[idx_j] = ij
             fresh[idx_j] = False
+            if share is not None:  # first iteration: the others take their group's
+                inv[:] = inv[share]
+                share = None
         if not jac_pts.all():
             rest = ~jac_pts
             xr = [v[rest] for v in xa]
