@@ -118,32 +118,37 @@ Mat = tuple[Vec, Vec, Vec]
 """3x3 matrix as a tuple of rows."""
 
 
-def _is(x: Array, value: float) -> bool:
-    return isinstance(x, float) and x == value
-
-
+# Exact Python-float zeros and ones (the constant parts of vectors and matrices) are skipped;
+# numpy values are always computed.  ``x.__class__ is float`` is the cheapest such test.
 def _mul(a: Array, b: Array) -> Array:
-    if _is(a, 0.0) or _is(b, 0.0):
-        return 0.0
-    if _is(a, 1.0):
-        return b
-    if _is(b, 1.0):
-        return a
+    if a.__class__ is float:
+        if a == 0.0:
+            return 0.0
+        if a == 1.0:
+            return b
+    if b.__class__ is float:
+        if b == 0.0:
+            return 0.0
+        if b == 1.0:
+            return a
     return a * b
 
 
 def _add(*terms: Array) -> Array:
-    out: Array = 0.0
+    out: Array = None
     for t in terms:
-        if not _is(t, 0.0):
-            out = t if _is(out, 0.0) else out + t
-    return out
+        if t.__class__ is float and t == 0.0:
+            continue
+        out = t if out is None else out + t
+    return 0.0 if out is None else out
 
 
 def _sub(a: Array, b: Array) -> Array:
-    if _is(b, 0.0):
+    if b.__class__ is float and b == 0.0:
         return a
-    return -b if _is(a, 0.0) else a - b
+    if a.__class__ is float and a == 0.0:
+        return -b
+    return a - b
 
 
 def _mv(m: Mat, v: Vec) -> Vec:

@@ -101,7 +101,17 @@ def _accel_on_branch(
 
 
 def _lift_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tuple[Array, Array]:
-    """(3.19) residual along the steady branch, and the branch's lateral acceleration."""
+    """(3.19) residual along the steady branch, and the branch's lateral acceleration.
+
+    For fixed cargo on the exact reduced form (:mod:`liftoff_model.reduced`): the same
+    numbers, without the full moment balances at every root-finder step.
+    """
+    if not trailer.hung_cargos:
+        model = reduce_model(trailer, side)
+        P = model.parts(side * np.asarray(psi))
+        w2, lat = model.path(1.0, kappa)  # per unit lateral acceleration
+        accel = -P[0, 0] / (P[0, 1] * w2 + P[0, 2] * lat)
+        return P[1, 0] + accel * (P[1, 1] * w2 + P[1, 2] * lat), accel
     accel, res = _accel_on_branch(trailer, psi, kappa, side)
     return res.lift, accel
 
@@ -116,15 +126,23 @@ def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
         If the trailer has no upright equilibrium within +-30 deg.
     """
 
+    model = None if trailer.hung_cargos else reduce_model(trailer, side)
+
+    def roll(psi: Array) -> Array:
+        """(3.20) at rest; on the exact reduced form for fixed cargo."""
+        if model is None:
+            return residuals(trailer, psi, 0.0, 0.0, side).roll
+        return model.parts(side * np.asarray(psi))[0, 0]
+
     def f(psi: float) -> float:
-        return float(np.real(residuals(trailer, psi, 0.0, 0.0, side).roll))
+        return float(np.real(roll(psi)))
 
     lo, hi = -math.radians(30.0), math.radians(30.0)
     if f(lo) * f(hi) > 0:
         raise ValueError("no static equilibrium: roll stiffness too low for this load")
     psi0 = float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
     # Stable only if rolling further increases the restoring moment (side * slope < 0).
-    slope = np.imag(residuals(trailer, psi0 + 1j * _H, 0.0, 0.0, side).roll) / _H
+    slope = np.imag(roll(psi0 + 1j * _H)) / _H
     if not side * slope < 0:
         raise ValueError("static equilibrium unstable: roll stiffness too low for this load")
     return psi0
