@@ -151,17 +151,33 @@ def _sub(a: Array, b: Array) -> Array:
     return a - b
 
 
+def _floats(*xs: Array) -> bool:
+    """All Python floats (a real scalar evaluation): plain arithmetic beats the skipping."""
+    for x in xs:  # noqa: SIM110 (a loop: no generator on this hot path)
+        if x.__class__ is not float:
+            return False
+    return True
+
+
 def _mv(m: Mat, v: Vec) -> Vec:
     """``M v``."""
-    return tuple(
-        _add(_mul(m[i][0], v[0]), _mul(m[i][1], v[1]), _mul(m[i][2], v[2])) for i in range(3)
+    if _floats(*m[0], *m[1], *m[2], *v):
+        return (
+            m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+            m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+            m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+        )
+    return (
+        _add(_mul(m[0][0], v[0]), _mul(m[0][1], v[1]), _mul(m[0][2], v[2])),
+        _add(_mul(m[1][0], v[0]), _mul(m[1][1], v[1]), _mul(m[1][2], v[2])),
+        _add(_mul(m[2][0], v[0]), _mul(m[2][1], v[1]), _mul(m[2][2], v[2])),
     )
 
 
 def _mtv(m: Mat, v: Vec) -> Vec:
     """``M^T v``."""
-    return tuple(
-        _add(_mul(m[0][j], v[0]), _mul(m[1][j], v[1]), _mul(m[2][j], v[2])) for j in range(3)
+    return _mv(
+        ((m[0][0], m[1][0], m[2][0]), (m[0][1], m[1][1], m[2][1]), (m[0][2], m[1][2], m[2][2])), v
     )
 
 
@@ -181,6 +197,8 @@ def _vadd(a: Vec, b: Vec) -> Vec:
 
 def _xp(a: Vec, b: Vec) -> Vec:
     """``a x b``."""
+    if _floats(*a, *b):
+        return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
     return (
         _sub(_mul(a[1], b[2]), _mul(a[2], b[1])),
         _sub(_mul(a[2], b[0]), _mul(a[0], b[2])),
@@ -190,6 +208,8 @@ def _xp(a: Vec, b: Vec) -> Vec:
 
 def _dp(a: Vec, b: Vec) -> Array:
     """``a . b``."""
+    if _floats(*a, *b):
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
     return _add(_mul(a[0], b[0]), _mul(a[1], b[1]), _mul(a[2], b[2]))
 
 
@@ -197,11 +217,30 @@ def _scale(c: Array, v: Vec) -> Vec:
     return (_mul(c, v[0]), _mul(c, v[1]), _mul(c, v[2]))
 
 
+def _py_float(x: Array) -> Array:
+    """``x`` as a Python float when it is a real scalar (int, float, numpy 0-d); else ``x``."""
+    if x.__class__ is float:
+        return x
+    if isinstance(x, int | np.floating) or (
+        isinstance(x, np.ndarray) and x.ndim == 0 and x.dtype.kind in "fiu"
+    ):
+        return float(x)
+    return x
+
+
 def rotation_matrix(axis: tuple[float, float, float], angle: Array) -> Mat:
     """Rodrigues ``cos I + sin [n]x + (1 - cos) n n^T`` about the unit ``axis``, eq. (3.26)."""
+    n0, n1, n2 = axis
+    if angle.__class__ is float:  # a real scalar: plain Python arithmetic, much faster
+        c, s = math.cos(angle), math.sin(angle)
+        o = 1.0 - c
+        return (
+            (c + o * n0 * n0, o * n0 * n1 - s * n2, o * n0 * n2 + s * n1),
+            (o * n1 * n0 + s * n2, c + o * n1 * n1, o * n1 * n2 - s * n0),
+            (o * n2 * n0 - s * n1, o * n2 * n1 + s * n0, c + o * n2 * n2),
+        )
     c, s = np.cos(angle), np.sin(angle)
     one_c = 1.0 - c
-    n0, n1, n2 = axis
 
     def off(i: float, j: float, k: float, sign: float) -> Array:
         return _add(_mul(one_c, i * j), _mul(s, sign * k))
@@ -272,6 +311,10 @@ def moment_balances(
     q = tr.roll_centre_height_m
     g = tr.gravity_mps2
     half_chord = 0.5 * L
+    # Real scalars (a root finder's calls) in Python floats: a few times faster than numpy's.
+    psi, w2, lateral = _py_float(psi), _py_float(w2), _py_float(lateral)
+    tyre_roll = None if tyre_roll is None else _py_float(tyre_roll)
+    shift = None if shift is None else _py_float(shift)
 
     # Road: vertical z, gravity -g z; horizontal forward e1h and toward the centre h.
     if road is None or road.flat:
@@ -426,7 +469,8 @@ def _cord(r_as: Vec, length: float, acc: Callable[[Vec], Vec], grav: Vec) -> tup
     for _ in range(_CORD_ITERATIONS):
         a_e = acc(tuple(_add(r_as[i], _mul(length, e[i])) for i in range(3)))
         f = tuple(_sub(grav[i], a_e[i]) for i in range(3))
-        norm = np.sqrt(_dp(f, f))
+        ff = _dp(f, f)  # >= 0
+        norm = math.sqrt(ff) if ff.__class__ is float else np.sqrt(ff)
         new = (f[0] / norm, f[1] / norm, f[2] / norm)
         change = np.max(np.abs(new[0] - e[0]) + np.abs(new[1] - e[1]) + np.abs(new[2] - e[2]))
         e = new
