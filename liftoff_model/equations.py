@@ -342,7 +342,11 @@ def moment_balances(
     def force(r: Vec, m: float) -> Vec:
         """``m [omega x (omega x r_OX) - g]`` (N), eq. (3.23)."""
         a = acc(r)
-        return tuple(_mul(m, _sub(a[i], grav[i])) for i in range(3))
+        return (
+            _mul(m, _sub(a[0], grav[0])),
+            _mul(m, _sub(a[1], grav[1])),
+            _mul(m, _sub(a[2], grav[2])),
+        )
 
     # Rotations: suspension roll about A-P (eq. (3.26)), tyre roll about A-G, yaw about A.
     theta = side * psi
@@ -372,7 +376,7 @@ def moment_balances(
     # Gyroscopic term omega x (I_C omega) with I_C = R^T I_C^0 R, eq. (3.26).
     i0 = tr.box_inertia_kgm2
     zb = _mtv(m_box, z)
-    i_zb = tuple(_add(*(_mul(i0[r][c], zb[c]) for c in range(3))) for r in range(3))
+    i_zb = _mv(i0, zb)  # type: ignore[arg-type]
     gyro_c = _scale(w2, _xp(z, _mv(m_box, i_zb)))
     box_vec = _vadd(box_vec, gyro_c)
 
