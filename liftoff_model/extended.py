@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 
 from .compliance import box_roll_angles, extended_residuals, roll_angles
-from .equations import rotation_matrix
 from .reduced import reduce_model
 from .road import FLAT, Road, rigid_bank_ratio, vertical_in_road
 from .solve import (
@@ -444,7 +443,7 @@ def _steady_result(
     status: np.ndarray,
     shape: tuple[int, ...],
 ) -> ExtendedSteady:
-    nan = ~np.isin(status, (Status.CONVERGED, Status.LIFTED))
+    nan = (status != Status.CONVERGED) & (status != Status.LIFTED)
 
     def out(v: np.ndarray) -> np.ndarray:
         return np.where(nan, np.nan, v).reshape(shape)
@@ -491,13 +490,17 @@ def _steady_reduced(
     coef = model.coefficients(a, k)
     psi, done = _newton_steady(trailer, model, start, a, k, side, coef[0])
     theta = side * psi
-    roll, lift = model.values(coef, theta)
+    cos, sin = np.cos(theta), np.sin(theta)
+    roll, lift = model.values(coef, theta, cos, sin)
     good = done & (np.abs(roll) <= 1e-9 * _residual_scale(trailer))
     load = -lift / (side * trailer.kingpin_to_roll_centre_m * trailer.track_width_m)
     status = np.where(good, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
     status[good & (load < 0)] = Status.LIFTED
     status[k > 2.0 / trailer.kingpin_to_roll_centre_m] = Status.RADIUS_TOO_SMALL
-    r = rotation_matrix(trailer.roll_axis, theta)
-    rr, rg = roll_angles((r[0][2], r[1][2], r[2][2]), vertical_in_road(road, side), side)
+    # The box's up axis R_susp U3, eq. (3.26) (the third column of the Rodrigues matrix).
+    n0, n1, n2 = trailer.roll_axis
+    one_c = 1.0 - cos
+    u3 = (one_c * (n0 * n2) + sin * n1, one_c * (n1 * n2) - sin * n0, cos + one_c * (n2 * n2))
+    rr, rg = roll_angles(u3, vertical_in_road(road, side), side)
     zeros = np.zeros(n)
     return _steady_result([psi, zeros], rr, rg, load, status, shape)

@@ -87,16 +87,23 @@ class ReducedModel:
     @staticmethod
     def equation(c: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """An equation and its theta-derivative from per-point coefficients ``c`` (6, n)."""
-        cos, sin = np.cos(theta), np.sin(theta)
-        cos2, sin2 = cos * cos - sin * sin, 2.0 * sin * cos
-        f = c[0] + c[1] * cos + c[2] * sin + c[3] * cos2 + c[4] * sin2 + c[5] * theta
-        df = c[2] * cos - c[1] * sin + 2.0 * (c[4] * cos2 - c[3] * sin2) + c[5]
+        f, df, _ = ReducedModel.equation_d2(c, theta)
         return f, df
 
     @staticmethod
-    def values(c: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """The equations of per-point coefficients ``c`` (m, 6, n) at ``theta``, shape (m, n)."""
+    def equation_d2(c: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """An equation and its first and second theta-derivatives (coefficients ``c`` (6, n))."""
         cos, sin = np.cos(theta), np.sin(theta)
+        cos2, sin2 = cos * cos - sin * sin, 2.0 * sin * cos
+        a1, a2 = c[1] * cos + c[2] * sin, c[3] * cos2 + c[4] * sin2
+        f = c[0] + a1 + a2 + c[5] * theta
+        df = c[2] * cos - c[1] * sin + 2.0 * (c[4] * cos2 - c[3] * sin2) + c[5]
+        return f, df, -a1 - 4.0 * a2
+
+    @staticmethod
+    def values(c: np.ndarray, theta: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> np.ndarray:
+        """The equations of per-point coefficients ``c`` (m, 6, n) at ``theta``, shape (m, n)
+        (``cos``, ``sin``: of ``theta``)."""
         b = np.stack((np.ones_like(theta), cos, sin, cos * cos - sin * sin, 2.0 * sin * cos, theta))
         return np.asarray(np.einsum("mkn,kn->mn", c, b))
 

@@ -31,8 +31,8 @@ Array = Any
 _H = 1e-30  # complex step
 _MAX_NEWTON = 60
 _MAX_SECANT = 30
-#: A Newton step on the exact reduced form below which the next one is below rounding (rad).
-_QUADRATIC_STOP_RAD = 1e-9
+#: A Halley step on the exact reduced form below which the next one is below rounding (rad).
+_CUBIC_STOP_RAD = 1e-6
 _SCAN_STEP_RAD = math.radians(0.25)
 _SCAN_SPAN_RAD = math.radians(60.0)
 
@@ -602,9 +602,10 @@ def _newton_steady(
 
     On the exact reduced form when ``model`` is given (fixed cargo; its road is the model's;
     ``coef`` its per-point coefficients if already at hand), else on the full residuals with
-    a complex-step derivative (hung cargo, flat road).  On the reduced form a point stops
-    after a step below ``_QUADRATIC_STOP_RAD`` (Newton's error after it is ~ step^2 ~ 1e-18,
-    below rounding), on the full residuals after a step at rounding level.
+    a complex-step derivative (hung cargo, flat road).  On the reduced form the second
+    derivative is at hand too: Halley's steps, and a point stops after a step below
+    ``_CUBIC_STOP_RAD`` (the error after it is ~ step^3 ~ 1e-18, below rounding); on the full
+    residuals after a step at rounding level.
     """
     psi = psi.copy()
     done = np.zeros(a.shape, dtype=bool)
@@ -621,12 +622,13 @@ def _newton_steady(
             r = residuals(trailer, p_act + 1j * _H, a[act], k[act], side).roll
             step = np.real(r) / (np.imag(r) / _H)
             stop = tol * np.maximum(1.0, np.abs(p_act))
-        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl)
+        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl); Halley's step
             assert coef is not None
-            f, df = model.equation(coef if every else coef[:, act], side * p_act)
+            f, df, d2f = model.equation_d2(coef if every else coef[:, act], side * p_act)
             with np.errstate(divide="ignore", invalid="ignore"):
-                step = side * f / df
-            stop = _QUADRATIC_STOP_RAD
+                newton = f / df
+                step = side * newton / (1.0 - 0.5 * newton * d2f / df)
+            stop = _CUBIC_STOP_RAD
         step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
         small = np.abs(step) <= stop
         if every:
