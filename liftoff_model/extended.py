@@ -49,6 +49,8 @@ _MAX_NEWTON = 60
 _CHORD_CONTRACTION = 0.1
 #: Steady state: points (sorted by lateral acceleration) sharing one first Jacobian.
 _SHARED_JACOBIAN = 32
+#: Largest curvature grid whose flat rigid start is cached (a table's is 257 nodes).
+_CACHED_START_MAX = 4096
 
 
 def rigid_counterpart(trailer: Trailer) -> Trailer:
@@ -323,7 +325,10 @@ def solve_liftoff_extended(
     kappa = _curvature(radius_m, curvature_per_m)
     shape = kappa.shape
     k = kappa.reshape(-1)
-    rigid = _rigid_liftoff(rigid_counterpart(trailer), side, k.tobytes())
+    if k.size <= _CACHED_START_MAX:  # a table's grid: the same start for every road
+        rigid = _rigid_liftoff(rigid_counterpart(trailer), side, k.tobytes())
+    else:
+        rigid = solve_liftoff(rigid_counterpart(trailer), curvature_per_m=k, direction=side)
     status = rigid.status.astype(np.int8).copy()
     ok = rigid.converged
     g = trailer.gravity_mps2
