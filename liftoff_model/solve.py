@@ -13,6 +13,7 @@ radius without a solution: it says so in ``status``.
 from __future__ import annotations
 
 import enum
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -30,6 +31,8 @@ Array = Any
 _H = 1e-30  # complex step
 _MAX_NEWTON = 60
 _MAX_SECANT = 30
+#: A Halley step on the exact reduced form below which the next one is below rounding (rad).
+_CUBIC_STOP_RAD = 1e-6
 _SCAN_STEP_RAD = math.radians(0.25)
 _SCAN_SPAN_RAD = math.radians(60.0)
 
@@ -79,25 +82,41 @@ def _accel_on_branch(
         return accel, Residuals(roll=0.0 * accel, lift=lift, cargo=r0.cargo)
     a_prev, f_prev = 1.0 + 0.0 * accel, r1.roll
     res = residuals(trailer, psi, accel, kappa, side)
+    # A converged point stops: its next secant would divide rounding noise by rounding noise
+    # (with a complex step, ~1e-23 by ~1e-23), which destroys the derivative.
+    done = np.zeros(np.shape(accel), dtype=bool)
     for _ in range(_MAX_SECANT):
         f = res.roll
         denom = f - f_prev
-        safe = np.where(np.abs(denom) > 0, denom, 1.0)
-        step = np.where(np.abs(denom) > 0, f * (accel - a_prev) / safe, 0.0)
+        live = ~done & (np.abs(denom) > 0)
+        safe = np.where(live, denom, 1.0)
+        step = np.where(live, f * (accel - a_prev) / safe, 0.0)
         a_prev, f_prev = accel, f
         accel = accel - step
         res = residuals(trailer, psi, accel, kappa, side)
-        if np.all(np.abs(np.real(step)) <= 1e-15 * (1.0 + np.abs(np.real(accel)))):
+        done = done | (np.abs(np.real(step)) <= 1e-15 * (1.0 + np.abs(np.real(accel))))
+        if np.all(done):
             break
     return accel, res
 
 
 def _lift_on_branch(trailer: Trailer, psi: Array, kappa: Array, side: int) -> tuple[Array, Array]:
-    """(3.19) residual along the steady branch, and the branch's lateral acceleration."""
+    """(3.19) residual along the steady branch, and the branch's lateral acceleration.
+
+    For fixed cargo on the exact reduced form (:mod:`liftoff_model.reduced`): the same
+    numbers, without the full moment balances at every root-finder step.
+    """
+    if not trailer.hung_cargos:
+        model = reduce_model(trailer, side)
+        P = model.parts(side * np.asarray(psi))
+        w2, lat = model.path(1.0, kappa)  # per unit lateral acceleration
+        accel = -P[0, 0] / (P[0, 1] * w2 + P[0, 2] * lat)
+        return P[1, 0] + accel * (P[1, 1] * w2 + P[1, 2] * lat), accel
     accel, res = _accel_on_branch(trailer, psi, kappa, side)
     return res.lift, accel
 
 
+@functools.lru_cache(maxsize=256)
 def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
     """Outward roll at rest, ``a = 0`` in (3.20) (rad); nonzero only with lateral offsets.
 
@@ -107,15 +126,23 @@ def static_roll_rad(trailer: Trailer, side: int = 1) -> float:
         If the trailer has no upright equilibrium within +-30 deg.
     """
 
+    model = None if trailer.hung_cargos else reduce_model(trailer, side)
+
+    def roll(psi: Array) -> Array:
+        """(3.20) at rest; on the exact reduced form for fixed cargo."""
+        if model is None:
+            return residuals(trailer, psi, 0.0, 0.0, side).roll
+        return model.parts(side * np.asarray(psi))[0, 0]
+
     def f(psi: float) -> float:
-        return float(np.real(residuals(trailer, psi, 0.0, 0.0, side).roll))
+        return float(np.real(roll(psi)))
 
     lo, hi = -math.radians(30.0), math.radians(30.0)
     if f(lo) * f(hi) > 0:
         raise ValueError("no static equilibrium: roll stiffness too low for this load")
     psi0 = float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * np.finfo(float).eps))
     # Stable only if rolling further increases the restoring moment (side * slope < 0).
-    slope = np.imag(residuals(trailer, psi0 + 1j * _H, 0.0, 0.0, side).roll) / _H
+    slope = np.imag(roll(psi0 + 1j * _H)) / _H
     if not side * slope < 0:
         raise ValueError("static equilibrium unstable: roll stiffness too low for this load")
     return psi0
@@ -190,6 +217,7 @@ class LiftoffPoint:
         return self.status == Status.CONVERGED
 
 
+@functools.lru_cache(maxsize=1024)
 def _bracket_root(trailer: Trailer, kappa: float, side: int) -> tuple[Status, float]:
     """Robust scalar solve: scan the steady branch from rest for the first liftoff root."""
     try:
@@ -285,6 +313,22 @@ def _reduced_accel(model: ReducedModel, psi: np.ndarray, kappa: np.ndarray) -> n
     return -P[0, 0] / (P[0, 1] * w2 + P[0, 2] * lat)
 
 
+def _curvature(radius_m: Array | None, curvature_per_m: Array | None) -> np.ndarray:
+    """Curvature ``1 / R`` (1/m) from exactly one of a radius and a curvature, checked."""
+    if (radius_m is None) == (curvature_per_m is None):
+        raise ValueError("give exactly one of radius_m and curvature_per_m")
+    if radius_m is not None:
+        r = np.asarray(radius_m, dtype=float)
+        if np.any(r <= 0) or np.any(np.isnan(r)):
+            raise ValueError("radius_m must be positive")
+        with np.errstate(divide="ignore"):
+            return np.asarray(1.0 / r, dtype=float)
+    k = np.asarray(curvature_per_m, dtype=float)
+    if np.any(k < 0) or np.any(np.isnan(k)):
+        raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    return k
+
+
 def _residual_scale(trailer: Trailer) -> float:
     """Size of the terms of (3.19)-(3.20) (N m^2), for convergence checks."""
     return (
@@ -328,18 +372,7 @@ def solve_liftoff(
     side = _direction_sign(direction)
     if not trailer.idealised or road is not None:
         return _extended_solution(trailer, radius_m, curvature_per_m, side, road)
-    if (radius_m is None) == (curvature_per_m is None):
-        raise ValueError("give exactly one of radius_m and curvature_per_m")
-    if radius_m is not None:
-        r = np.asarray(radius_m, dtype=float)
-        if np.any(r <= 0) or np.any(np.isnan(r)):
-            raise ValueError("radius_m must be positive")
-        with np.errstate(divide="ignore"):
-            kappa = 1.0 / r
-    else:
-        kappa = np.asarray(curvature_per_m, dtype=float)
-        if np.any(kappa < 0) or np.any(np.isnan(kappa)):
-            raise ValueError("curvature_per_m must be >= 0 (use direction for the sign)")
+    kappa = _curvature(radius_m, curvature_per_m)
     shape = kappa.shape
     k = kappa.reshape(-1)
     n = k.size
@@ -546,34 +579,65 @@ def solve_steady(
         psi = np.full(a.shape, psi0)
     else:
         psi = np.broadcast_to(np.asarray(roll_guess_rad, float), shape).reshape(-1).copy()
-    done = np.zeros(a.shape, dtype=bool)
-    tol = 8 * np.finfo(float).eps
     model = None if trailer.hung_cargos else reduce_model(trailer, side)
-    for _ in range(_MAX_NEWTON):
-        act = ~done
-        if not act.any():
-            break
-        if model is None:
-            r = residuals(trailer, psi[act] + 1j * _H, a[act], k[act], side).roll
-            step = np.real(r) / (np.imag(r) / _H)
-        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl)
-            th = side * psi[act]
-            w2, lat = model.path(a[act], k[act])
-            P, D = model.parts(th), model.parts(th, derivative=True)
-            f = P[0, 0] + P[0, 1] * w2 + P[0, 2] * lat
-            df = D[0, 0] + D[0, 1] * w2 + D[0, 2] * lat
-            with np.errstate(divide="ignore", invalid="ignore"):
-                step = side * f / df
-        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
-        psi[act] -= step
-        idx = np.flatnonzero(act)
-        done[idx[np.abs(step) <= tol * np.maximum(1.0, np.abs(psi[act]))]] = True
+    psi, done = _newton_steady(trailer, model, psi, a, k, side)
     res = residuals(trailer, psi, a, k, side)
     load = np.real(inner_wheel_load_n(trailer, res.lift, side))
     status = np.where(done, Status.CONVERGED, Status.NOT_CONVERGED).astype(np.int8)
     status[done & (load < 0)] = Status.LIFTED
     status[k > 2.0 / trailer.kingpin_to_roll_centre_m] = Status.RADIUS_TOO_SMALL
     return SteadyState(psi.reshape(shape), load.reshape(shape), status.reshape(shape))
+
+
+def _newton_steady(
+    trailer: Trailer,
+    model: ReducedModel | None,
+    psi: np.ndarray,
+    a: np.ndarray,
+    k: np.ndarray,
+    side: int,
+    coef: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton on the roll equation (3.20) for ``psi`` at given ``(a, kappa)``, vectorised.
+
+    On the exact reduced form when ``model`` is given (fixed cargo; its road is the model's;
+    ``coef`` its per-point coefficients if already at hand), else on the full residuals with
+    a complex-step derivative (hung cargo, flat road).  On the reduced form the second
+    derivative is at hand too: Halley's steps, and a point stops after a step below
+    ``_CUBIC_STOP_RAD`` (the error after it is ~ step^3 ~ 1e-18, below rounding); on the full
+    residuals after a step at rounding level.
+    """
+    psi = psi.copy()
+    done = np.zeros(a.shape, dtype=bool)
+    tol = 8 * np.finfo(float).eps
+    if model is not None and coef is None:
+        coef = model.coefficients(a, k)[0]
+    for _ in range(_MAX_NEWTON):
+        act = ~done
+        if not act.any():
+            break
+        every = bool(act.all())
+        p_act = psi if every else psi[act]
+        if model is None:
+            r = residuals(trailer, p_act + 1j * _H, a[act], k[act], side).roll
+            step = np.real(r) / (np.imag(r) / _H)
+            stop = tol * np.maximum(1.0, np.abs(p_act))
+        else:  # exact reduced form of (3.20): P0 + a (kappa Pw + c_kappa Pl); Halley's step
+            assert coef is not None
+            f, df, d2f = model.equation_d2(coef if every else coef[:, act], side * p_act)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                newton = f / df
+                step = side * newton / (1.0 - 0.5 * newton * d2f / df)
+            stop = _CUBIC_STOP_RAD
+        step = np.clip(np.where(np.isfinite(step), step, 0.0), -0.05, 0.05)
+        small = np.abs(step) <= stop
+        if every:
+            psi -= step
+            done = small
+        else:
+            psi[act] = p_act - step
+            done[np.flatnonzero(act)[small]] = True
+    return psi, done
 
 
 def steady_roll(
