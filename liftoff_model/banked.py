@@ -49,6 +49,33 @@ class BankedTable:
         """The trailer (the same in every table)."""
         return self.tables[0].trailer
 
+    @property
+    def max_curvature_per_m(self) -> float:
+        """Largest tabulated curvature (1/m; the same grid at every bank)."""
+        return self.tables[0].max_curvature_per_m
+
+    @property
+    def min_radius_m(self) -> float:
+        """Smallest tabulated radius (m)."""
+        return self.tables[0].min_radius_m
+
+    def clamp_bank(self, bank_rad: float) -> float:
+        """The bank the lookup actually uses: ``bank_rad`` held to the tabulated range (rad)."""
+        b = self.bank_rad
+        return min(max(float(bank_rad), float(b[0])), float(b[-1]))
+
+    def accel_limit(
+        self, curvature_abs_per_m: float, direction: int, bank_rad: float = 0.0
+    ) -> float:
+        """Liftoff lateral acceleration at ``|kappa|``, a direction and a bank (m/s^2; nan if
+        none), linear in bank between the neighbouring tables."""
+        j, u, _ = self._bracket(float(bank_rad))
+        lo = self.tables[j].accel_limit(curvature_abs_per_m, direction)
+        if self.bank_rad.size == 1 or math.isnan(u):
+            return lo
+        hi = self.tables[j + 1].accel_limit(curvature_abs_per_m, direction)
+        return (1 - u) * lo + u * hi
+
     def _bracket(self, bank: float) -> tuple[int, float, bool]:
         b = self.bank_rad
         if b.size == 1:

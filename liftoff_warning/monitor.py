@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, NamedTuple
 
+from liftoff_model.banked import BankedTable
+from liftoff_model.road import MAX_ANGLE_RAD
 from liftoff_model.table import LiftoffTable
 from liftoff_warning.reasons import InputFault, Reason
 
@@ -51,6 +53,13 @@ _SPEED_RATIO, _ROLL_RATIO, _TTL, _ROLL_EXCESS, _HOLDING = (
     int(Reason.ROLL_EXCESS),
     int(Reason.HOLDING),
 )
+_BANK_UNKNOWN, _BANK_OUTSIDE = int(Reason.BANK_UNKNOWN), int(Reason.BANK_OUTSIDE_TABLE)
+
+#: Values of ``MonitorParams.bank_source`` (the index is the monitor's internal mode).
+BANK_SOURCES = ("zero", "parameter", "topic", "estimate")
+_BANK_ZERO, _BANK_PARAMETER, _BANK_TOPIC, _BANK_ESTIMATE = range(4)
+
+AnyTable = LiftoffTable | BankedTable
 
 
 @dataclass(frozen=True)
@@ -110,12 +119,25 @@ class MonitorParams:
     max_roll_rad: float = math.radians(45.0)
     max_clock_jump_s: float = 5.0
     recovery_samples: int = 3
+    # Road bank (issue 10): the IMU's roll is relative to gravity, i.e. road roll + box roll
+    # relative to the road. "zero" = flat road assumed (the monitor as released).
+    bank_source: str = "zero"
+    road_bank_rad: float = 0.0
+    bank_filter_tau_s: float = 1.0
+    bank_timeout_s: float = 0.5
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the parameter and allowed range if inconsistent."""
         for f in fields(self):
-            spec = PARAM_RANGES[f.name]
             v = getattr(self, f.name)
+            if f.name in PARAM_CHOICES:
+                allowed, meaning = PARAM_CHOICES[f.name]
+                if not (isinstance(v, str) and v in allowed):
+                    raise ValueError(
+                        f"{f.name} = {v!r}: allowed values {', '.join(allowed)} ({meaning})"
+                    )
+                continue
+            spec = PARAM_RANGES[f.name]
             wrong_type = isinstance(v, bool) or (
                 f.name == "recovery_samples" and not isinstance(v, int)
             )
@@ -182,6 +204,25 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     "max_roll_rad": (0.01, 1.5, "largest plausible roll (rad)"),
     "max_clock_jump_s": (0.1, 3600.0, "backward stamp jump treated as a clock reset (s)"),
     "recovery_samples": (1, 1000, "good samples needed before a faulted input is trusted"),
+    "road_bank_rad": (
+        -MAX_ANGLE_RAD,
+        MAX_ANGLE_RAD,
+        "road roll under the trailer for bank_source parameter (rad, REP 103: + = right side"
+        " down; a left-hand curve superelevated by 6 % is -atan(0.06))",
+    ),
+    "bank_filter_tau_s": (0.0, 30.0, "low-pass time constant of the estimated road roll (s)"),
+    "bank_timeout_s": (0.01, 30.0, "road_bank topic silence before the bank falls back to 0 (s)"),
+}
+
+#: Allowed values and meaning of the parameters that are words, not numbers (validation,
+#: ROS descriptors, ``--help`` and ``liftoff-replay --param`` all read this).
+PARAM_CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
+    "bank_source": (
+        BANK_SOURCES,
+        "road bank under the trailer: zero (flat road); parameter (road_bank_rad); topic "
+        "(the road_bank input, REP 103 road roll); estimate (from the IMU's lateral specific "
+        "force against v*omega and the model's box roll); read at start-up",
+    ),
 }
 
 
@@ -216,6 +257,11 @@ class Evaluation(NamedTuple):
     level_changed: bool = False
     #: why: :class:`~liftoff_warning.reasons.Reason` bits (``reason`` is the human text)
     reason_code: int = 0
+    #: road roll the margins were corrected for (rad, REP 103, + = right side down; 0 with
+    #: ``bank_source`` zero or on a fallback).  ``roll_rad`` is then the box roll relative to
+    #: the road (IMU roll minus this); the superelevation of the turn (+ = falls toward its
+    #: centre) is ``-turn_direction * road_bank_rad``.
+    road_bank_rad: float = 0.0
 
 
 class InputStatus(NamedTuple):
@@ -301,22 +347,28 @@ class LiftoffMonitor:
 
     INPUTS = ("speed", "yaw_rate", "roll")
 
-    def __init__(self, table: LiftoffTable, params: MonitorParams | None = None) -> None:
+    def __init__(self, table: AnyTable, params: MonitorParams | None = None) -> None:
         self.params = params or MonitorParams()
         self.params.validate()
         self.table = table
+        self._bank_mode = BANK_SOURCES.index(self.params.bank_source)
         self.stats = MonitorStats()
         self._reset_state()
 
     # -- configuration --------------------------------------------------------------------
-    def set_table(self, table: LiftoffTable) -> None:
-        """Swap the trailer table (filters and levels keep running)."""
+    def set_table(self, table: AnyTable) -> None:
+        """Swap the trailer table (filters and levels keep running).
+
+        A :class:`~liftoff_model.banked.BankedTable` gives the limits at (curvature, bank);
+        a flat :class:`LiftoffTable` those of its own bank (``road_bank_rad``).
+        """
         self.table = table
 
     def set_params(self, params: MonitorParams) -> None:
         """Swap parameters after validating them (raises ``ValueError``, keeps the old)."""
         params.validate()
         self.params = params
+        self._bank_mode = BANK_SOURCES.index(params.bank_source)
 
     def with_params(self, **changes: Any) -> MonitorParams:
         """Current parameters with some changed, validated (not applied)."""
@@ -335,6 +387,15 @@ class LiftoffMonitor:
         self._ttl_since: list[float] = [INF, INF, INF]
         self._ay_stamp = -INF
         self._accel_faults = 0
+        # road bank: the topic's latest sample, the estimate's state, the bank last used
+        self._bank_topic = math.nan
+        self._bank_topic_stamp = -INF
+        self._bank_topic_fault = "no message yet"
+        self._bank_faults = 0
+        self._bank_est = math.nan
+        self._bank_est_stamp = -INF
+        self._bank_used = 0.0
+        self._bank_lookup = 0.0
         self._level = Level.UNAVAILABLE
         self._level_since = -INF
         self._below_since = -INF
@@ -439,6 +500,53 @@ class LiftoffMonitor:
         self._ay_stamp = t
         p = self.params
         self._ay.update(a, t, p.roll_filter_tau_s, p.trend_filter_tau_s)
+
+    def on_road_bank(self, stamp_s: float, road_roll_rad: float, fault: int = 0) -> Evaluation:
+        """A road-bank sample (the ``road_bank`` input; used with ``bank_source`` topic).
+
+        ``road_roll_rad`` is the REP 103 roll of the road surface under the trailer (rad,
+        + = right side down), relative to gravity.  An optional input: a refused sample
+        (``fault``, a bad stamp, non-finite or beyond +-30 deg) or silence beyond
+        ``bank_timeout_s`` makes the bank 0 with :attr:`Reason.BANK_UNKNOWN`, never
+        UNAVAILABLE.  Like every input it gives one evaluation, at its stamp.
+        """
+        try:
+            t, b = float(stamp_s), float(road_roll_rad)
+        except (TypeError, ValueError):
+            t, b, fault = math.nan, math.nan, int(InputFault.NOT_A_NUMBER)
+        if fault:
+            why = InputFault(fault).label
+        elif not (math.isfinite(t) and t > 0.0):
+            why = InputFault.STAMP_NOT_FINITE.label
+        elif t <= self._bank_topic_stamp:
+            why = "stamp went back" if t < self._bank_topic_stamp else "duplicated stamp"
+        elif not math.isfinite(b):
+            why = f"value is {b}"
+        elif not abs(b) <= MAX_ANGLE_RAD:
+            why = f"implausible value {b:.4g} (allowed +-{MAX_ANGLE_RAD:.4g} rad)"
+        else:
+            why = ""
+        if math.isfinite(t) and t > max(self._bank_topic_stamp, 0.0):
+            self._bank_topic_stamp = t
+            self._now = max(self._now, t)
+        if why:
+            self._bank_faults += 1
+            self._bank_topic_fault = why
+            self._bank_topic = math.nan
+        else:
+            self._bank_topic_fault = ""
+            self._bank_topic = b
+        return self._evaluate(t if math.isfinite(t) else self._now)
+
+    @property
+    def bank_faults(self) -> int:
+        """Road-bank samples refused (bad stamp, non-finite, implausible, not provided)."""
+        return self._bank_faults
+
+    @property
+    def road_bank_estimate_rad(self) -> float:
+        """The estimator's road roll (rad, REP 103; NaN before it has a value)."""
+        return self._bank_est
 
     @property
     def accel_faults(self) -> int:
@@ -614,7 +722,40 @@ class LiftoffMonitor:
         w = self._in["yaw_rate"].value
         straight = abs(kappa) < p.straight_curvature_per_m
         k_eff = 0.0 if straight else kappa
-        v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff)
+        banked = self._bank_mode != _BANK_ZERO
+        bank_code = 0
+        bank_note = ""
+        bank = b_off = 0.0
+        if not banked:
+            v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff)
+        else:
+            # The IMU's roll is relative to gravity: road roll + box roll relative to the
+            # road (REP 103 both), so the box roll is the difference.  The road's
+            # superelevation for this turn, + = falling toward the curve centre
+            # (liftoff_model.road), is -side * road roll: a left turn (side +1) on a road
+            # falling to the left (REP 103 roll < 0) is superelevated.
+            phi_road, bank_code, bank_note = self._road_roll(now, v, kappa, straight, k_eff)
+            roll = roll - phi_road
+            self._bank_used = phi_road
+            s_turn = (1 if kappa > 0 else -1) if not straight else (1 if roll >= 0 else -1)
+            bank = -s_turn * phi_road
+            if isinstance(tab, BankedTable):
+                b_off = tab.clamp_bank(bank)
+                v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff, bank)
+            else:
+                b_off = tab.road_bank_rad
+                v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff)
+            self._bank_lookup = bank
+            if abs(b_off - bank) > 1e-9:
+                bank_code |= _BANK_OUTSIDE
+                note = (
+                    f"road bank {math.degrees(bank):+.2f} deg beyond the table "
+                    f"(limits at {math.degrees(b_off):+.2f} deg)"
+                )
+                bank_note = f"{bank_note}; {note}" if bank_note else note
+            # The table's rolls are relative to gravity at its bank b_off (extended model):
+            # outward box roll relative to the road = outward roll to gravity + b_off.
+            roll_lift = side * (side * roll_lift + b_off)
         if not math.isfinite(a_lift):
             return None
         a_lat = v * v * kappa  # signed, + = left (centripetal)
@@ -628,7 +769,11 @@ class LiftoffMonitor:
             expected = 0.0
         else:
             radius = 1.0 / kappa
-            expected = tab.expected_roll_rad(k_eff, a_abs)
+            expected = (
+                self._expected_roll(k_eff, a_abs, bank, b_off)
+                if banked
+                else (tab.expected_roll_rad(k_eff, a_abs))
+            )
             self._learn_compliance(now, side * roll, side * expected, a_abs / a_lift)
         # Compliance (tyres, suspension lash: not in the rigid model): the measured roll
         # runs ``c`` times the model's; the extra roll (c - 1) phi_lift at liftoff shifts
@@ -652,7 +797,11 @@ class LiftoffMonitor:
         if straight or derate == 0.0:
             roll_ref = abs(roll_lift)
         else:
-            roll_ref = c * abs(tab.expected_roll_rad(k_eff, a_lift))
+            roll_ref = c * abs(
+                self._expected_roll(k_eff, a_lift, bank, b_off)
+                if banked
+                else tab.expected_roll_rad(k_eff, a_lift)
+            )
             if not roll_ref > 0:
                 roll_ref = c * abs(roll_lift)
         roll_ratio = (side * roll) / roll_ref if roll_ref else math.nan
@@ -683,6 +832,9 @@ class LiftoffMonitor:
             reason = note if lvl == _OK else f"{reason}; {note}"
             code |= _ROLL_EXCESS
             lvl = raised
+        if bank_code:
+            reason = f"{reason}; {bank_note}"
+            code |= bank_code
         margin = v_lift - v if v_lift < INF else INF
         fields_ = (
             v,
@@ -707,6 +859,99 @@ class LiftoffMonitor:
             if x != x:  # NaN: never a NaN margin marked valid
                 return None
         return lvl, reason, fields_, code
+
+    def _expected_roll(self, k: float, a_abs: float, bank: float, b_off: float) -> float:
+        """Model's steady box roll relative to the road (REP 103 sign) at a bank (rad).
+
+        The table's steady roll is relative to gravity at its bank ``b_off``; the box roll
+        relative to the road adds ``b_off`` outward (``ExtendedSteady``: gravity roll =
+        road-relative roll minus bank).
+        """
+        tab = self.table
+        side = 1 if k >= 0 else -1
+        if isinstance(tab, BankedTable):
+            return tab.expected_roll_rad(k, a_abs, bank) + side * b_off
+        return tab.expected_roll_rad(k, a_abs) + side * b_off
+
+    def _road_roll(
+        self, now: float, v: float, kappa: float, straight: bool, k_eff: float
+    ) -> tuple[float, int, str]:
+        """Road roll (rad, REP 103) of the bank source, its Reason bits and note."""
+        p = self.params
+        mode = self._bank_mode
+        if mode == _BANK_PARAMETER:
+            return p.road_bank_rad, 0, ""
+        if mode == _BANK_TOPIC:
+            age = now - self._bank_topic_stamp
+            if self._bank_topic_fault:
+                why = f"road_bank input: {self._bank_topic_fault}"
+            elif not age <= p.bank_timeout_s:
+                why = (
+                    f"road_bank input stale: no message for {age:.2f} s "
+                    f"(timeout {p.bank_timeout_s:g} s)"
+                )
+            else:
+                return self._bank_topic, 0, ""
+        else:
+            why = self._estimate_road_roll(now, v, kappa, straight, k_eff)
+            if not why:
+                return self._bank_est, 0, ""
+        return 0.0, _BANK_UNKNOWN, f"road bank unknown ({why}): 0 used"
+
+    def _estimate_road_roll(
+        self, now: float, v: float, kappa: float, straight: bool, k_eff: float
+    ) -> str:
+        """Update the road-roll estimate; "" when it has a value, else why not.
+
+        The IMU's lateral specific force, in the box frame, in a steady turn: the
+        centripetal acceleration ``a_c = v omega = v^2 kappa`` (horizontal, + = left) and
+        the reaction to gravity ``g`` (up), projected on the box's y axis, which is rolled
+        by the IMU's roll ``phi`` relative to gravity (REP 103, + = right side down)::
+
+            a_y = a_c cos(phi) + g sin(phi)  =>  phi = asin(a_y / hypot(a_c, g)) - atan2(a_c, g)
+
+        (in the road's frame with the thesis's bank ``b = -side * phi_road`` and no box
+        roll this is ``a_y = v omega cos(b) - g sin(b)``).  ``phi`` is road roll plus box
+        roll relative to the road; a box-mounted IMU cannot tell them apart (its
+        orientation measures the same ``phi``), so the box's part is the model's steady
+        roll (eq. (3.20), extended to the bank: :meth:`_expected_roll`) at the current
+        curvature, lateral acceleration and bank estimate, and the road roll is
+        ``phi - box roll``: one fixed-point step per sample (the box roll changes by about
+        -0.3 of a bank change, a contraction), low-passed with ``bank_filter_tau_s``.
+        Consequence: in a steady turn any roll beyond the model's (a heavier or softer
+        trailer) is read as an adverse bank, which lowers the liftoff limits (safe-sided)
+        but hides the roll excess.
+        """
+        p = self.params
+        age = now - self._ay_stamp
+        if not age <= p.bank_timeout_s:
+            self._bank_est = math.nan
+            if self._ay_stamp == -INF:
+                return "estimate: no lateral acceleration from the IMU"
+            return f"estimate: lateral acceleration stale for {age:.2f} s"
+        g = self.table.trailer.gravity_mps2
+        a_c = v * v * kappa
+        x = self._ay.value / math.hypot(a_c, g)
+        tilt = math.asin(1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)) - math.atan2(a_c, g)
+        first = self._bank_est != self._bank_est  # NaN: no value yet
+        prev = 0.0 if first else self._bank_est
+        side = 1 if k_eff >= 0 else -1
+        bank = -side * prev
+        tab = self.table
+        b_off = tab.clamp_bank(bank) if isinstance(tab, BankedTable) else tab.road_bank_rad
+        box = self._expected_roll(k_eff, 0.0 if straight else abs(a_c), bank, b_off)
+        if box != box:
+            box = 0.0  # beyond the model (no steady state): the tilt is all road
+        raw = min(max(tilt - box, -MAX_ANGLE_RAD), MAX_ANGLE_RAD)
+        dt = now - self._bank_est_stamp
+        if first or not dt < INF:
+            self._bank_est = raw
+        elif dt > 0:
+            tau = p.bank_filter_tau_s
+            alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
+            self._bank_est += alpha * (raw - self._bank_est)
+        self._bank_est_stamp = now
+        return ""
 
     def _learn_compliance(
         self, now: float, roll_out: float, expected_out: float, accel_ratio: float
@@ -850,7 +1095,11 @@ class LiftoffMonitor:
                 if hi - lo < 1e-3:
                     break
             kk = min(max(k + kr * hi, 1e-12), kmax)
-            a_new = self.table.accel_limit(kk, side) * scale
+            tab = self.table
+            if isinstance(tab, BankedTable):
+                a_new = tab.accel_limit(kk, side, self._bank_lookup) * scale
+            else:
+                a_new = tab.accel_limit(kk, side) * scale
             if not a_new < INF or abs(a_new - a_lift) < 1e-9 * a_lift:
                 return hi
             a_lift = a_new
@@ -903,6 +1152,6 @@ class LiftoffMonitor:
                 reason_code=int(code),
             )
         else:
-            ev = Evaluation(now, valid, new, reason, *margins, changed, int(code))  # type: ignore[call-arg]
+            ev = Evaluation(now, valid, new, reason, *margins, changed, int(code), self._bank_used)  # type: ignore[call-arg]
         self._last = ev
         return ev

@@ -28,6 +28,12 @@ class Reason(enum.IntFlag):
     ROLL_EXCESS = 1 << 3
     #: holding a higher level for the hold time while the margins recover
     HOLDING = 1 << 4
+    #: ``bank_source`` topic or estimate has no usable road bank (never received, stale,
+    #: refused, no lateral acceleration): the bank is taken as 0 (no level of its own)
+    BANK_UNKNOWN = 1 << 5
+    #: the road bank lies outside the table's bank range (or the table is flat): the roll is
+    #: bank-corrected, the liftoff limits are those of the nearest tabulated bank
+    BANK_OUTSIDE_TABLE = 1 << 6
     #: an input has never been received
     WAITING_FOR_INPUT = 1 << 8
     #: an input's latest sample was refused (see :class:`InputFault`)

@@ -35,6 +35,7 @@ from liftoff_model import ConfigError, build_table, load_trailer
 from liftoff_model.config import TRAILER_FIELDS
 from liftoff_model.table import LiftoffTable
 from liftoff_warning.monitor import (
+    PARAM_CHOICES,
     PARAM_RANGES,
     Evaluation,
     Level,
@@ -314,6 +315,11 @@ def param_changes(draw: Any) -> dict[str, Any]:
     names = draw(st.lists(st.sampled_from(_FIELDS), min_size=1, max_size=4, unique=True))
     out: dict[str, Any] = {}
     for n in names:
+        if n in PARAM_CHOICES:  # a word: one of the choices, or junk
+            allowed = PARAM_CHOICES[n][0]
+            junk = st.sampled_from(["", "Zero", "bank", 0, 1.5, None])
+            out[n] = draw(junk if draw(st.integers(0, 3)) == 0 else st.sampled_from(allowed))
+            continue
         lo, hi, _ = PARAM_RANGES[n]
         wild = st.one_of(
             st.floats(allow_nan=True, allow_infinity=True),
