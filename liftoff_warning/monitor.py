@@ -60,6 +60,8 @@ BANK_SOURCES = ("zero", "parameter", "topic", "estimate")
 _BANK_ZERO, _BANK_PARAMETER, _BANK_TOPIC, _BANK_ESTIMATE = range(4)
 
 AnyTable = LiftoffTable | BankedTable
+#: |lateral acceleration| below which a straight teaches the estimate its tilt offset (m/s^2)
+_BIAS_MAX_ACCEL_MPS2 = 0.3
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,7 @@ class MonitorParams:
     road_bank_rad: float = 0.0
     bank_filter_tau_s: float = 1.0
     bank_timeout_s: float = 0.5
+    bank_bias_tau_s: float = 5.0
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the parameter and allowed range if inconsistent."""
@@ -212,6 +215,13 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     ),
     "bank_filter_tau_s": (0.0, 30.0, "low-pass time constant of the estimated road roll (s)"),
     "bank_timeout_s": (0.01, 30.0, "road_bank topic silence before the bank falls back to 0 (s)"),
+    "bank_bias_tau_s": (
+        0.0,
+        600.0,
+        "estimate: time constant of the accelerometer-vs-orientation tilt offset learned on "
+        "straight road, and the straight driving needed before the estimate is used (s; 0 = "
+        "not learned)",
+    ),
 }
 
 #: Allowed values and meaning of the parameters that are words, not numbers (validation,
@@ -259,8 +269,9 @@ class Evaluation(NamedTuple):
     reason_code: int = 0
     #: road roll the margins were corrected for (rad, REP 103, + = right side down; 0 with
     #: ``bank_source`` zero or on a fallback).  ``roll_rad`` is then the box roll relative to
-    #: the road (IMU roll minus this); the superelevation of the turn (+ = falls toward its
-    #: centre) is ``-turn_direction * road_bank_rad``.
+    #: the road (IMU roll minus this; with ``estimate`` only where the road is superelevated
+    #: for the turn); the superelevation of the turn (+ = falls toward its centre) is
+    #: ``-turn_direction * road_bank_rad`` (limits on a straight: flat road).
     road_bank_rad: float = 0.0
 
 
@@ -396,6 +407,9 @@ class LiftoffMonitor:
         self._bank_est_stamp = -INF
         self._bank_used = 0.0
         self._bank_lookup = 0.0
+        self._tilt_bias = 0.0
+        self._tilt_bias_stamp = -INF
+        self._tilt_bias_time = 0.0
         self._level = Level.UNAVAILABLE
         self._level_since = -INF
         self._below_since = -INF
@@ -735,10 +749,14 @@ class LiftoffMonitor:
             # (liftoff_model.road), is -side * road roll: a left turn (side +1) on a road
             # falling to the left (REP 103 roll < 0) is superelevated.
             phi_road, bank_code, bank_note = self._road_roll(now, v, kappa, straight, k_eff)
-            roll = roll - phi_road
             self._bank_used = phi_road
-            s_turn = (1 if kappa > 0 else -1) if not straight else (1 if roll >= 0 else -1)
-            bank = -s_turn * phi_road
+            # a straight has no curve centre to fall toward: limits of the flat road there
+            bank = 0.0 if straight else -(1 if kappa > 0 else -1) * phi_road
+            # The estimate cannot tell an adverse bank from roll the model does not explain
+            # (a heavier or softer trailer): an adverse estimate lowers the limits but leaves
+            # the measured roll as it is, so it is never less cautious than "zero".
+            if bank > 0.0 or self._bank_mode != _BANK_ESTIMATE:
+                roll = roll - phi_road
             if isinstance(tab, BankedTable):
                 b_off = tab.clamp_bank(bank)
                 v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff, bank)
@@ -755,7 +773,8 @@ class LiftoffMonitor:
                 bank_note = f"{bank_note}; {note}" if bank_note else note
             # The table's rolls are relative to gravity at its bank b_off (extended model):
             # outward box roll relative to the road = outward roll to gravity + b_off.
-            roll_lift = side * (side * roll_lift + b_off)
+            if not straight:  # (a straight's limits are the flat road's: b_off 0)
+                roll_lift = side * (side * roll_lift + b_off)
         if not math.isfinite(a_lift):
             return None
         a_lat = v * v * kappa  # signed, + = left (centripetal)
@@ -904,7 +923,8 @@ class LiftoffMonitor:
         """Update the road-roll estimate; "" when it has a value, else why not.
 
         The IMU's lateral specific force, in the box frame, in a steady turn: the
-        centripetal acceleration ``a_c = v omega = v^2 kappa`` (horizontal, + = left) and
+        centripetal acceleration ``a_c = v omega = v^2 kappa`` (horizontal, + = left; at the
+        undercarriage ``a_c sqrt(1 - (kappa L/2)^2)``, eq. (3.29)) and
         the reaction to gravity ``g`` (up), projected on the box's y axis, which is rolled
         by the IMU's roll ``phi`` relative to gravity (REP 103, + = right side down)::
 
@@ -919,8 +939,9 @@ class LiftoffMonitor:
         ``phi - box roll``: one fixed-point step per sample (the box roll changes by about
         -0.3 of a bank change, a contraction), low-passed with ``bank_filter_tau_s``.
         Consequence: in a steady turn any roll beyond the model's (a heavier or softer
-        trailer) is read as an adverse bank, which lowers the liftoff limits (safe-sided)
-        but hides the roll excess.
+        trailer) is read as an adverse bank; that lowers the liftoff limits (safe-sided),
+        and the roll is then not corrected (see :meth:`_margins`), so the roll ratio and
+        excess see it as with ``zero``.
         """
         p = self.params
         age = now - self._ay_stamp
@@ -929,10 +950,39 @@ class LiftoffMonitor:
             if self._ay_stamp == -INF:
                 return "estimate: no lateral acceleration from the IMU"
             return f"estimate: lateral acceleration stale for {age:.2f} s"
-        g = self.table.trailer.gravity_mps2
+        tr = self.table.trailer
+        g = tr.gravity_mps2
         a_c = v * v * kappa
-        x = self._ay.value / math.hypot(a_c, g)
-        tilt = math.asin(1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)) - math.atan2(a_c, g)
+        # the undercarriage (A and P on the path) moves on the chord's midpoint circle: its
+        # lateral acceleration is omega^2 sqrt(R^2 - (L/2)^2) = a_c sqrt(1 - (kappa L/2)^2),
+        # eq. (3.29) [Li2001] (2 % at R = 25 m: 0.5 deg of bank if ignored)
+        kl = kappa * 0.5 * tr.kingpin_to_roll_centre_m
+        a_imu = a_c * math.sqrt(1.0 - kl * kl) if kl * kl < 1.0 else 0.0
+        x = self._ay.value / math.hypot(a_imu, g)
+        tilt = math.asin(1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)) - math.atan2(a_imu, g)
+        # The accelerometer's bias (0.03 m/s^2 = 0.18 deg) and the orientation's mounting
+        # error (~0.1 deg) differ, and for a light box (liftoff roll 1.5 deg) that is a
+        # fifth of its roll ratio: on straight road both see the same tilt (crossfall plus
+        # a lean of ~0), so their difference is learned there and the tilt put on the
+        # orientation's reference.
+        tau_b = p.bank_bias_tau_s
+        if tau_b > 0 and straight and abs(a_c) < _BIAS_MAX_ACCEL_MPS2:
+            d = self._roll.value - tilt
+            db = now - self._tilt_bias_stamp
+            if not db < INF:
+                self._tilt_bias = d
+            elif db > 0:
+                self._tilt_bias += (1.0 - math.exp(-db / tau_b)) * (d - self._tilt_bias)
+                if db < 1.0:  # gaps (a curve in between) do not count
+                    self._tilt_bias_time += db
+            self._tilt_bias_stamp = now
+        if tau_b > 0 and self._tilt_bias_time < tau_b:
+            self._bank_est = math.nan
+            return (
+                f"estimate: learning the accelerometer's tilt offset on straight road "
+                f"({self._tilt_bias_time:.1f} of {tau_b:g} s)"
+            )
+        tilt += self._tilt_bias
         first = self._bank_est != self._bank_est  # NaN: no value yet
         prev = 0.0 if first else self._bank_est
         side = 1 if k_eff >= 0 else -1

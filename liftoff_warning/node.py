@@ -6,7 +6,9 @@ Thin by design: it declares and validates parameters, converts messages
 
 Topics (relative names, remap with ``-r speed:=/vehicle/twist`` etc.)
     ``speed`` (geometry_msgs/TwistStamped, in), ``yaw_rate`` and ``roll`` (sensor_msgs/Imu,
-    in; remapped to the same topic they share one subscription), ``liftoff/margin``
+    in; remapped to the same topic they share one subscription), ``road_bank``
+    (geometry_msgs/QuaternionStamped, in, only with ``bank_source:=topic``: the road's REP
+    103 roll), ``liftoff/margin``
     (LiftoffMargin, every evaluation), ``liftoff/warning`` (LiftoffWarning, latched, on level
     changes and every ``heartbeat_period_s``), ``/diagnostics`` (DiagnosticArray).
 
@@ -29,7 +31,7 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import QuaternionStamped, TwistStamped
 from liftoff_msgs.msg import LiftoffCalibration, LiftoffMargin, LiftoffWarning
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -55,12 +57,14 @@ from rclpy.utilities import remove_ros_args
 from sensor_msgs.msg import Imu
 
 from liftoff_model import DEFAULT_PRESET, PRESETS, ConfigError
+from liftoff_model.banked import BankedTable
 from liftoff_model.errors import LiftoffError, report
 from liftoff_warning import conversions as conv
 from liftoff_warning import outputs, samples
 from liftoff_warning.calibration import CalibrationError, CalibrationEstimate, CalibrationParams
 from liftoff_warning.calibration.store import default_store_path
 from liftoff_warning.monitor import (
+    PARAM_CHOICES,
     PARAM_RANGES,
     Evaluation,
     Level,
@@ -74,6 +78,7 @@ from liftoff_warning.service import (
     CheckClock,
     InputHealthTracker,
     LoadedTable,
+    banks_for,
     load_liftoff_table,
 )
 
@@ -118,7 +123,15 @@ class StartupError(LiftoffError):
 
 
 # -- parameters -----------------------------------------------------------------------
-def _monitor_descriptor(name: str, default: float) -> ParameterDescriptor:
+def _monitor_descriptor(name: str, default: float | str) -> ParameterDescriptor:
+    if name in PARAM_CHOICES:  # a word; set at start-up (a table over bank, a subscription)
+        allowed, meaning = PARAM_CHOICES[name]
+        return ParameterDescriptor(
+            description=meaning,
+            read_only=True,
+            additional_constraints=f"one of {', '.join(allowed)}; see "
+            "liftoff_warning.monitor.MonitorParams",
+        )
     lo, hi, meaning = PARAM_RANGES[name]
     d = ParameterDescriptor(
         description=meaning,
@@ -256,16 +269,19 @@ class LiftoffWarningNode(Node):
         self._declare_parameters()
         gp = self.get_parameter
         try:
+            params = MonitorParams(**{n: gp(n).value for n in MONITOR_FIELDS})
+            params.validate()
+        except ValueError as exc:
+            raise StartupError(str(exc)) from None
+        bank_source = params.bank_source
+        self._banks = banks_for(bank_source)
+        try:
             self._loaded = load_liftoff_table(
-                gp("trailer").value, tuple(gp("trailer_overrides").value)
+                gp("trailer").value, tuple(gp("trailer_overrides").value), self._banks
             )
         except ConfigError as exc:
             raise StartupError(str(exc)) from None
-        try:
-            params = MonitorParams(**{n: gp(n).value for n in MONITOR_FIELDS})
-            self._monitor = LiftoffMonitor(self._loaded.table, params)
-        except ValueError as exc:
-            raise StartupError(str(exc)) from None
+        self._monitor = LiftoffMonitor(self._loaded.table, params)
         self._frame_id = str(gp("frame_id").value)
         self.executor_kind = str(gp("executor").value)
         if self.executor_kind not in EXECUTORS:
@@ -296,6 +312,7 @@ class LiftoffWarningNode(Node):
         )
 
         self._topics = {n: self.resolve_topic_name(n) for n in ("speed", "yaw_rate", "roll")}
+        self._bank_topic = self.resolve_topic_name("road_bank") if bank_source == "topic" else None
         if self._topics["speed"] in (self._topics["yaw_rate"], self._topics["roll"]):
             raise StartupError(
                 f"speed and an IMU input are both remapped to "
@@ -311,6 +328,8 @@ class LiftoffWarningNode(Node):
             roles.append(("yaw_rate", Imu, samples.IMU))
         else:
             roles += [("yaw_rate", Imu, samples.YAW_RATE), ("roll", Imu, samples.ROLL)]
+        if self._bank_topic is not None:  # REP 103 road roll (bank_source topic)
+            roles.append(("road_bank", QuaternionStamped, samples.ROAD_BANK))
         for topic, msg_type, role in roles:
             self.create_subscription(
                 msg_type,
@@ -338,6 +357,8 @@ class LiftoffWarningNode(Node):
             if self.shared_imu
             else ", ".join(self._topics.values())
         )
+        if self._bank_topic is not None:
+            inputs += f", {self._bank_topic} (road bank)"
         self.get_logger().info(
             f"trailer {self._loaded.table.trailer.name} ({self._loaded.description}), table "
             f"in {self._loaded.build_time_s * 1e3:.0f} ms; inputs {inputs}; executor "
@@ -356,6 +377,7 @@ class LiftoffWarningNode(Node):
             trailer_id=str(gp("trailer_id").value),
             store_path=store if mode is not CalibrationMode.OFF else None,
             params=CalibrationParams(roll_bias_rad=float(gp("roll_bias").value)),
+            banks_rad=self._banks,
         )
 
     def _declare_parameters(self) -> None:
@@ -403,7 +425,7 @@ class LiftoffWarningNode(Node):
             source = str(changes.get("trailer", self._loaded.source))
             overrides = tuple(changes.get("trailer_overrides", self._loaded.overrides) or ())
             try:
-                table = load_liftoff_table(source, overrides)
+                table = load_liftoff_table(source, overrides, self._banks)
             except ConfigError as exc:
                 self._last_rejected = str(exc)
                 return SetParametersResult(successful=False, reason=str(exc))
@@ -514,7 +536,11 @@ class LiftoffWarningNode(Node):
         lookup = None
         if ev is not None and ev.valid and math.isfinite(ev.curvature_per_m):
             k = ev.curvature_per_m if ev.turn_direction else 0.0
-            lookup = self._monitor.table.lookup(k)
+            mt = self._monitor.table
+            if isinstance(mt, BankedTable):  # at the superelevation the margins used
+                lookup = mt.lookup(k, -(ev.turn_direction or 1) * ev.road_bank_rad)
+            else:
+                lookup = mt.lookup(k)
         tab = self._loaded
         solver = conv.SolverHealth(
             trailer_name=tab.table.trailer.name,
@@ -640,7 +666,9 @@ class _StopRequest:
 def _parse_cli(argv: Sequence[str]) -> argparse.Namespace:
     lines = [f"  {n}: {d.description}" for n, (_, d) in NODE_PARAMETERS.items()]
     lines += [
-        f"  {n}: {PARAM_RANGES[n][2]} [{PARAM_RANGES[n][0]:g}, {PARAM_RANGES[n][1]:g}]"
+        f"  {n}: {PARAM_CHOICES[n][1]} [{', '.join(PARAM_CHOICES[n][0])}]"
+        if n in PARAM_CHOICES
+        else f"  {n}: {PARAM_RANGES[n][2]} [{PARAM_RANGES[n][0]:g}, {PARAM_RANGES[n][1]:g}]"
         for n in MONITOR_FIELDS
     ]
     parser = argparse.ArgumentParser(

@@ -13,7 +13,12 @@ Rules (each with its reason code, :class:`~liftoff_warning.reasons.InputFault`):
   the same holds for ``linear_acceleration`` (its ``y``, the lateral specific force, is an
   optional input of the IMU role: passed to :meth:`LiftoffMonitor.on_imu`, never required);
 - roll is the REP 103 roll of the orientation quaternion (:func:`quaternion_to_roll`); an
-  all-zero quaternion gives NaN, refused by the monitor as a non-finite value.
+  all-zero quaternion gives NaN, refused by the monitor as a non-finite value;
+- the optional road bank (role :data:`ROAD_BANK`, ``geometry_msgs/QuaternionStamped``, used
+  with ``bank_source`` topic) is the REP 103 roll of the road surface's orientation under
+  the trailer relative to gravity, by the same :func:`quaternion_to_roll` (+ = right side
+  down; its pitch, the grade, is not used).  A stamped type, not ``std_msgs/Float64``: the
+  monitor's time comes only from header stamps, so staleness and node == replay need one.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from liftoff_warning.reasons import InputFault
 
 __all__ = [
     "IMU",
+    "ROAD_BANK",
     "ROLE_CODES",
     "ROLL",
     "SPEED",
@@ -42,14 +48,21 @@ __all__ = [
 
 NS = 1_000_000_000
 #: Input roles as small ints (the replay's hot loop and the node's callbacks).
-SPEED, IMU, YAW_RATE, ROLL = 0, 1, 2, 3
-ROLE_CODES = {"speed": SPEED, "imu": IMU, "yaw_rate": YAW_RATE, "roll": ROLL}
+SPEED, IMU, YAW_RATE, ROLL, ROAD_BANK = 0, 1, 2, 3, 4
+ROLE_CODES = {
+    "speed": SPEED,
+    "imu": IMU,
+    "yaw_rate": YAW_RATE,
+    "roll": ROLL,
+    "road_bank": ROAD_BANK,
+}
 #: Which layout each role reads.
 ROLE_TYPES = {
     SPEED: "geometry_msgs/msg/TwistStamped",
     IMU: "sensor_msgs/msg/Imu",
     YAW_RATE: "sensor_msgs/msg/Imu",
     ROLL: "sensor_msgs/msg/Imu",
+    ROAD_BANK: "geometry_msgs/msg/QuaternionStamped",
 }
 # Imu columns of FAST_LAYOUTS["sensor_msgs/msg/Imu"].fields
 _IMU_FIELDS = FAST_LAYOUTS["sensor_msgs/msg/Imu"].fields
@@ -122,7 +135,7 @@ def feed(monitor: LiftoffMonitor, role: int, stamp_ns: int, v: Sequence[float]) 
         The monitor.
     role
         :data:`SPEED`, :data:`IMU` (yaw rate and roll from one Imu), :data:`YAW_RATE` or
-        :data:`ROLL`.
+        :data:`ROLL`, or :data:`ROAD_BANK` (the road's orientation).
     stamp_ns
         Header stamp in integer nanoseconds (``sec * 1e9 + nanosec``).
     v
@@ -145,6 +158,8 @@ def feed(monitor: LiftoffMonitor, role: int, stamp_ns: int, v: Sequence[float]) 
         return monitor.on_imu(t, v[_WZ], roll, yaw_fault, roll_fault, v[_AY], acc_fault)
     if role == YAW_RATE:
         return monitor.on_yaw_rate(t, v[_WZ], fault or (_NOT_PROVIDED if v[_WCOV] == -1.0 else 0))
+    if role == ROAD_BANK:
+        return monitor.on_road_bank(t, quaternion_to_roll(v[0], v[1], v[2], v[3]), fault)
     roll_fault = fault or (_NOT_PROVIDED if v[_OCOV] == -1.0 else 0)
     roll = quaternion_to_roll(v[_QX], v[_QY], v[_QZ], v[_QW]) if not roll_fault else math.nan
     return monitor.on_roll(t, roll, roll_fault)

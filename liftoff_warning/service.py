@@ -16,6 +16,8 @@ from dataclasses import dataclass, replace
 
 from liftoff_model import PRESETS, ConfigError, build_table, liftoff, load_table
 from liftoff_model import load_trailer as _load_trailer
+from liftoff_model.banked import BankedTable, load_banked_table
+from liftoff_model.road import parse_angle
 from liftoff_model.table import LiftoffTable
 from liftoff_model.trailer import Trailer
 from liftoff_warning.calibration import (
@@ -32,6 +34,7 @@ from liftoff_warning.monitor import Evaluation, Level, LiftoffMonitor
 from liftoff_warning.reasons import InputFault, Reason
 
 __all__ = [
+    "SERVICE_BANKS_RAD",
     "CalibrationMode",
     "CalibrationService",
     "CheckClock",
@@ -39,16 +42,32 @@ __all__ = [
     "InputHealth",
     "InputHealthTracker",
     "LoadedTable",
+    "banks_for",
     "load_liftoff_table",
     "monitor_health",
 ]
+
+
+#: The bank axis of the table the node and the replay build when ``bank_source`` is not
+#: zero (superelevation, + = falls toward the curve centre; ``liftoff_model.road``): an
+#: adverse crown of 4 % to the 10 % above the usual highway maximum (AASHTO e_max 8-10 %),
+#: 4 % steps (bilinear lookup error vs direct solves ~1.5e-4 in speed, loaded thesis trailer
+#: at 100 m); beyond it the nearest bank's limits are used and the reason says so.
+SERVICE_BANKS_RAD: tuple[float, ...] = tuple(
+    parse_angle(a) for a in ("-4%", "0", "4%", "8%", "10%")
+)
+
+
+def banks_for(bank_source: str) -> tuple[float, ...] | None:
+    """The bank axis a monitor with ``bank_source`` needs (``None``: a flat table)."""
+    return None if bank_source == "zero" else SERVICE_BANKS_RAD
 
 
 @dataclass(frozen=True)
 class LoadedTable:
     """A liftoff table and where it came from."""
 
-    table: LiftoffTable
+    table: LiftoffTable | BankedTable
     source: str
     overrides: tuple[str, ...]
     build_time_s: float
@@ -63,8 +82,15 @@ class LoadedTable:
         return f"TOML file {self.source}"
 
 
-def load_liftoff_table(source: str, overrides: Sequence[str] = ()) -> LoadedTable:
+def load_liftoff_table(
+    source: str, overrides: Sequence[str] = (), banks_rad: Sequence[float] | None = None
+) -> LoadedTable:
     """Table for a preset name, a TOML trailer file or a JSON table file.
+
+    With ``banks_rad`` (see :func:`banks_for`) a :class:`BankedTable` over curvature x bank:
+    built at those banks from a trailer, or read from a JSON file (``liftoff-table/2``; a
+    flat ``liftoff-table/1`` file becomes a one-bank table, whose limits the monitor uses at
+    every bank and flags ``BANK_OUTSIDE_TABLE`` where the bank differs).
 
     Raises
     ------
@@ -83,7 +109,9 @@ def load_liftoff_table(source: str, overrides: Sequence[str] = ()) -> LoadedTabl
                 f"trailer_overrides cannot be applied to the precomputed table "
                 f"{source}; use a preset or a TOML trailer file"
             )
-        table = load_table(source)
+        table = load_table(source) if banks_rad is None else load_banked_table(source)
+    elif banks_rad is not None:
+        table = build_table(_load_trailer(source, overrides), banks_rad=banks_rad)
     else:
         table = build_table(_load_trailer(source, overrides))
     return LoadedTable(table, source, tuple(overrides), time.perf_counter() - t0)
@@ -278,8 +306,11 @@ class CalibrationService:
         store_path: str | None = None,
         params: CalibrationParams | None = None,
         segment_params: SegmentParams | None = None,
+        banks_rad: Sequence[float] | None = None,
     ) -> None:
         self.configured = configured
+        #: bank axis of the tables it applies (the monitor's, :func:`banks_for`)
+        self.banks_rad = None if banks_rad is None else tuple(banks_rad)
         self.mode = mode
         self.trailer_id = trailer_id or configured.name
         self.params = params or CalibrationParams()
@@ -289,7 +320,7 @@ class CalibrationService:
         self._fp = trailer_fingerprint(configured)
         self.segments: list[Segment] = self.store.load(self.trailer_id, self._fp)
         self.applied: Trailer | None = None
-        self.table_to_apply: LiftoffTable | None = None
+        self.table_to_apply: LiftoffTable | BankedTable | None = None
         self.resets = 0
         self.estimate: CalibrationEstimate | None = None
         if self.segments and mode != CalibrationMode.OFF:
@@ -338,7 +369,7 @@ class CalibrationService:
         self.estimate = replace(self.estimate, notes=(*self.estimate.notes, f"reset: {why}"))
         if self.applied is not None and self.mode is CalibrationMode.APPLY:
             self.applied = None
-            self.table_to_apply = build_table(self.configured)
+            self.table_to_apply = self._build(self.configured)
 
     def _refit(self) -> CalibrationEstimate:
         est = estimate(self.configured, self.segments, self.params)
@@ -365,9 +396,14 @@ class CalibrationService:
             return
         if lower or est.max_half_width_ratio <= APPLY_HIGHER_RATIO:
             self.applied = est.trailer
-            self.table_to_apply = build_table(est.trailer)
+            self.table_to_apply = self._build(est.trailer)
 
-    def take_table(self) -> LiftoffTable | None:
+    def _build(self, trailer: Trailer) -> LiftoffTable | BankedTable:
+        if self.banks_rad is None:
+            return build_table(trailer)
+        return build_table(trailer, banks_rad=self.banks_rad)
+
+    def take_table(self) -> LiftoffTable | BankedTable | None:
         """The table to swap in now (once), or None."""
         t, self.table_to_apply = self.table_to_apply, None
         return t

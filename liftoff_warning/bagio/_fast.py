@@ -11,6 +11,7 @@ alignment relative to the byte after the header. Both inputs start with std_msgs
     a = align8(12 + L): first float64 after the header
 
 TwistStamped: twist.linear.x at a (the message is a + 48 bytes).
+QuaternionStamped: quaternion x, y, z, w at a .. a+32 (the message is a + 32 bytes).
 Imu: orientation x, y, z, w at a .. a+32, 9 covariance doubles, angular_velocity x, y, z at
 a + 104, 9 covariance doubles, linear_acceleration at a + 200, 9 covariance doubles (the
 message is a + 296 bytes). Of each covariance only element 0 is read: -1 there means "not
@@ -78,6 +79,14 @@ FAST_LAYOUTS: dict[str, FastLayout] = {
         struct.Struct(">4dd64x3dd64x3dd"),
         296,
     ),
+    # the optional road_bank input (REP 103 road roll from the quaternion's roll)
+    "geometry_msgs/msg/QuaternionStamped": FastLayout(
+        "geometry_msgs/msg/QuaternionStamped",
+        ("quaternion.x", "quaternion.y", "quaternion.z", "quaternion.w"),
+        struct.Struct("<4d"),
+        struct.Struct(">4d"),
+        32,
+    ),
 }
 
 # Minimal canonical definitions: field types and names that the offsets above rely on.
@@ -88,6 +97,7 @@ _CANON_TEXT = {
     "geometry_msgs/msg/Quaternion": "float64 x\nfloat64 y\nfloat64 z\nfloat64 w",
     "geometry_msgs/msg/Twist": "Vector3 linear\nVector3 angular",
     "geometry_msgs/msg/TwistStamped": "std_msgs/Header header\nTwist twist",
+    "geometry_msgs/msg/QuaternionStamped": "std_msgs/Header header\nQuaternion quaternion",
     "sensor_msgs/msg/Imu": (
         "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
         "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"

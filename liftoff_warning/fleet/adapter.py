@@ -15,6 +15,7 @@ from dataclasses import asdict
 from typing import Any
 
 from liftoff_model import DEFAULT_PRESET, MODEL_VERSION, ConfigError
+from liftoff_model.banked import BankedTable
 from liftoff_model.errors import LiftoffError
 from liftoff_model.table import LiftoffTable
 from liftoff_warning.monitor import MonitorParams
@@ -44,7 +45,7 @@ class FleetUserError(LiftoffError):
 class LoadedTrailer:
     """A liftoff table plus the label ``liftoff-replay`` prints for it."""
 
-    def __init__(self, source: str, table: LiftoffTable, label: str) -> None:
+    def __init__(self, source: str, table: LiftoffTable | BankedTable, label: str) -> None:
         self.source = source
         self.table = table
         self.label = label
@@ -99,7 +100,7 @@ def load_trailer_table(source: str) -> LoadedTrailer:
 
 def replay_drive(
     path: str | os.PathLike[str],
-    table: LiftoffTable,
+    table: LiftoffTable | BankedTable,
     params: MonitorParams,
     topic_map: str | None,
     *,

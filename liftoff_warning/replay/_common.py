@@ -11,6 +11,7 @@ from liftoff_warning.monitor import Level
 PROG = "liftoff-replay"
 SPEED_TYPE = "geometry_msgs/msg/TwistStamped"
 IMU_TYPE = "sensor_msgs/msg/Imu"
+BANK_TYPE = "geometry_msgs/msg/QuaternionStamped"
 TRUTH_TYPE = "liftoff_msgs/msg/DriveTruth"
 MARGIN_TYPE = "liftoff_msgs/msg/LiftoffMargin"
 WARNING_TYPE = "liftoff_msgs/msg/LiftoffWarning"
@@ -21,7 +22,7 @@ NS = 1_000_000_000
 #: /clock publication grid of the live replay, emulated by the offline heartbeat timer.
 CLOCK_TICK_NS = 50_000_000
 ALARMS = (Level.ADVISORY, Level.WARNING, Level.CRITICAL)
-ROLE_KEYS = ("speed", "yaw_rate", "roll", "imu", "truth")
+ROLE_KEYS = ("speed", "yaw_rate", "roll", "imu", "truth", "road_bank")
 
 
 class ReplayError(LiftoffError):

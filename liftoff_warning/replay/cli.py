@@ -29,8 +29,13 @@ from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.errors import report
 from liftoff_warning.calibration import CalibrationError, CalibrationParams
 from liftoff_warning.calibration.report import estimate_to_dict
-from liftoff_warning.monitor import MonitorParams
-from liftoff_warning.service import CalibrationMode, CalibrationService, load_liftoff_table
+from liftoff_warning.monitor import PARAM_CHOICES, MonitorParams
+from liftoff_warning.service import (
+    CalibrationMode,
+    CalibrationService,
+    banks_for,
+    load_liftoff_table,
+)
 
 from ._common import NODE_NAME, PROG, ReplayError
 from .offline import replay_offline
@@ -105,7 +110,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--topic-map",
         metavar="ROLE=TOPIC,...",
-        help="roles: speed, yaw_rate, roll, imu (= yaw_rate and roll), truth (truth=none: ignore)",
+        help="roles: speed, yaw_rate, roll, imu (= yaw_rate and roll), truth (truth=none: "
+        "ignore), road_bank (geometry_msgs/QuaternionStamped; with --param bank_source=topic)",
     )
     p.add_argument("--plot", metavar="FILE.png", help="plot speed, roll and level over time")
     p.add_argument("--live", action="store_true", help="play into DDS against a running node")
@@ -154,7 +160,10 @@ def split_node_params(items: Sequence[str]) -> tuple[list[str], dict[str, str]]:
 
 
 def calibration_service(
-    trailer: Any, calib: dict[str, str], store: str | None
+    trailer: Any,
+    calib: dict[str, str],
+    store: str | None,
+    banks_rad: Sequence[float] | None = None,
 ) -> CalibrationService | None:
     """The :class:`CalibrationService` for ``--param calibration=...`` (None when off)."""
     mode = CalibrationMode.parse(calib.get("calibration", "off"))
@@ -175,6 +184,7 @@ def calibration_service(
         trailer_id=calib.get("trailer_id", ""),
         store_path=store,
         params=CalibrationParams(roll_bias_rad=bias),
+        banks_rad=banks_rad,
     )
 
 
@@ -190,6 +200,9 @@ def parse_monitor_params(items: Sequence[str]) -> MonitorParams:
                 f"--param {item!r}: expected NAME=VALUE with NAME a monitor "
                 "parameter (see liftoff_warning.monitor.MonitorParams)"
             )
+        if name in PARAM_CHOICES:
+            kw[name] = raw.strip()  # validated below, naming the allowed values
+            continue
         try:
             kw[name] = (int if isinstance(getattr(defaults, name), int) else float)(raw)
         except ValueError:
@@ -240,8 +253,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             monitor_items, calib_items = split_node_params(args.params)
             params = parse_monitor_params(monitor_items)
-            loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides)
-            calib = calibration_service(loaded.table.trailer, calib_items, args.calibration_store)
+            banks = banks_for(params.bank_source)
+            loaded = load_liftoff_table(args.trailer or DEFAULT_PRESET, args.overrides, banks)
+            calib = calibration_service(
+                loaded.table.trailer, calib_items, args.calibration_store, banks
+            )
             recorded = bag_custom_data(args.bag).get("trailer")
             if not args.trailer and recorded and recorded != DEFAULT_PRESET and not args.quiet:
                 print(

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping
 
+from liftoff_model.banked import BankedTable
 from liftoff_model.table import LiftoffTable
 from liftoff_warning import samples
 from liftoff_warning.bagio import BagError, BagWriter, iter_inputs, iter_raw
@@ -63,7 +64,7 @@ class HeartbeatTimer:
 
 def replay_offline(
     path: str | os.PathLike[str],
-    table: LiftoffTable,
+    table: LiftoffTable | BankedTable,
     params: MonitorParams | None = None,
     topic_map: TopicMap | Mapping[str, str] | str | None = None,
     output: str | os.PathLike[str] | None = None,
@@ -88,7 +89,10 @@ def replay_offline(
     path
         rosbag2 ``.mcap`` file.
     table, params
-        Liftoff table of the trailer and monitor parameters (default: the node's defaults).
+        Liftoff table of the trailer and monitor parameters (default: the node's defaults);
+        with ``bank_source`` other than zero a table over curvature x bank
+        (:func:`liftoff_warning.service.load_liftoff_table` with ``banks_rad``), and with
+        ``bank_source`` topic the bag's road bank topic is an input (see ``topic_map``).
     topic_map
         :class:`TopicMap`, a role -> topic mapping, a ``--topic-map`` string, or ``None``
         (auto-detect, see :func:`~liftoff_warning.replay.resolve_topic_map`).
@@ -121,8 +125,9 @@ def replay_offline(
         or an output that cannot be written.
     """
     path = os.fspath(path)
-    infos, tmap = topic_map_for(path, topic_map)
     monitor = LiftoffMonitor(table, params)
+    # the road bank is an input exactly when the node subscribes to it
+    infos, tmap = topic_map_for(path, topic_map, road_bank=monitor.params.bank_source == "topic")
     roles = tmap.reader_roles()
     inputs = tmap.input_topics
     counts = dict.fromkeys(inputs, 0)

@@ -12,6 +12,7 @@ from mcap.reader import make_reader
 from liftoff_warning.bagio import BagError, TopicInfo, list_topics
 
 from ._common import (
+    BANK_TYPE,
     IMU_TYPE,
     ROLE_KEYS,
     SPEED_TYPE,
@@ -35,12 +36,17 @@ class TopicMap:
         topic for both feeds ``monitor.on_imu``, as the node's shared IMU subscription.
     truth : str or None
         ``liftoff_msgs/msg/DriveTruth`` topic, if any.
+    road_bank : str or None
+        ``geometry_msgs/msg/QuaternionStamped`` topic of the road's orientation (REP 103
+        roll), the node's ``road_bank`` input with ``bank_source`` topic; ``None``: not an
+        input (the node subscribes to it only with that source).
     """
 
     speed: str
     yaw_rate: str
     roll: str
     truth: str | None = None
+    road_bank: str | None = None
 
     @property
     def shared_imu(self) -> bool:
@@ -50,29 +56,39 @@ class TopicMap:
     @property
     def input_topics(self) -> tuple[str, ...]:
         """The distinct input topics, speed first."""
-        return tuple(dict.fromkeys((self.speed, self.yaw_rate, self.roll)))
+        topics = [self.speed, self.yaw_rate, self.roll]
+        if self.road_bank:
+            topics.append(self.road_bank)
+        return tuple(dict.fromkeys(topics))
 
     def reader_roles(self) -> dict[str, str]:
         """Role -> topic for :func:`~liftoff_warning.bagio.iter_inputs`."""
         if self.shared_imu:
-            return {"speed": self.speed, "imu": self.yaw_rate}
-        return {"speed": self.speed, "yaw_rate": self.yaw_rate, "roll": self.roll}
+            out = {"speed": self.speed, "imu": self.yaw_rate}
+        else:
+            out = {"speed": self.speed, "yaw_rate": self.yaw_rate, "roll": self.roll}
+        if self.road_bank:
+            out["road_bank"] = self.road_bank
+        return out
 
     def roles_of(self, topic: str) -> str:
         """Human description of what ``topic`` feeds."""
-        names = [n for n in ("speed", "yaw_rate", "roll") if getattr(self, n) == topic]
+        roles = ("speed", "yaw_rate", "roll", "road_bank")
+        names = [n for n in roles if getattr(self, n) == topic]
         return " + ".join(names)
 
     def node_remaps(self) -> list[str]:
         """``-r`` arguments that make the node subscribe to these topics."""
         out: list[str] = []
-        for n in ("speed", "yaw_rate", "roll"):
-            out += ["-r", f"{n}:={getattr(self, n)}"]
+        for n in ("speed", "yaw_rate", "roll", "road_bank"):
+            if getattr(self, n):
+                out += ["-r", f"{n}:={getattr(self, n)}"]
         return out
 
 
 def parse_topic_map(text: str | None) -> dict[str, str]:
-    """Parse ``speed=/a,yaw_rate=/b,roll=/b[,truth=/t]`` (``imu=/b`` sets both IMU roles).
+    """Parse ``speed=/a,yaw_rate=/b,roll=/b[,truth=/t][,road_bank=/r]`` (``imu=/b`` sets
+    both IMU roles).
 
     ``truth=none`` (or ``truth=``) disables the truth topic.
 
@@ -95,7 +111,7 @@ def parse_topic_map(text: str | None) -> dict[str, str]:
                 f"--topic-map item {item!r}: expected ROLE=TOPIC with ROLE one of "
                 f"{', '.join(ROLE_KEYS)}"
             )
-        if key != "truth" and not value:
+        if key not in ("truth", "road_bank") and not value:
             raise ReplayError(f"--topic-map item {item!r}: empty topic")
         if key == "imu":
             out["yaw_rate"] = out["roll"] = value
@@ -105,7 +121,7 @@ def parse_topic_map(text: str | None) -> dict[str, str]:
 
 
 def resolve_topic_map(
-    infos: Sequence[TopicInfo], given: Mapping[str, str] | None = None
+    infos: Sequence[TopicInfo], given: Mapping[str, str] | None = None, *, road_bank: bool = False
 ) -> TopicMap:
     """Complete a (possibly empty) role -> topic mapping from the bag's topics.
 
@@ -118,7 +134,11 @@ def resolve_topic_map(
     2. by type: the single topic of the role's type left over (not taken by another role)
        takes it; with none left, yaw rate and roll share one topic (also when only one of
        them is given);
-    3. the truth is the single DriveTruth topic, or none.
+    3. the truth is the single DriveTruth topic, or none;
+    4. with ``road_bank`` (the monitor's ``bank_source`` is topic) the road bank: the
+       given topic, else the QuaternionStamped topic named ``road_bank``, else the single
+       topic of that type; none is an error.  Without ``road_bank`` a given road bank topic
+       is an error (the node would not subscribe to it).
 
     Raises
     ------
@@ -207,7 +227,31 @@ def resolve_topic_map(
         )
     speed, yaw, roll = roles["speed"], roles["yaw_rate"], roles["roll"]
     assert speed is not None and yaw is not None and roll is not None
-    return TopicMap(speed, yaw, roll, roles.get("truth"))
+    bank_given = given.get("road_bank", "")
+    if bank_given.lower() in ("", "none"):
+        bank_given = ""
+    bank: str | None = None
+    if bank_given and not road_bank:
+        raise ReplayError(
+            f"--topic-map road_bank={bank_given}: the road bank is an input only with "
+            "--param bank_source=topic"
+        )
+    if road_bank:
+        if bank_given:
+            bank = checked("road_bank", bank_given, BANK_TYPE)
+        else:
+            bank = named(("road_bank",), BANK_TYPE, "road_bank")
+            if bank is None:
+                cands = by_type.get(BANK_TYPE, [])
+                if len(cands) != 1:
+                    what = f"{len(cands)} topics ({', '.join(cands)})" if cands else "no topic"
+                    raise ReplayError(
+                        f"bank_source=topic needs a {BANK_TYPE} road bank topic; the bag has "
+                        f"{what} of that type: set --topic-map road_bank=TOPIC; bag topics: "
+                        f"{listing(infos)}"
+                    )
+                bank = cands[0]
+    return TopicMap(speed, yaw, roll, roles.get("truth"), bank)
 
 
 def bag_topics(path: str) -> tuple[list[TopicInfo], BagError | None]:
@@ -222,14 +266,29 @@ def bag_topics(path: str) -> tuple[list[TopicInfo], BagError | None]:
 
 
 def topic_map_for(
-    path: str, topic_map: TopicMap | Mapping[str, str] | str | None
+    path: str,
+    topic_map: TopicMap | Mapping[str, str] | str | None,
+    *,
+    road_bank: bool | None = False,
 ) -> tuple[list[TopicInfo], TopicMap]:
+    """The bag's topics and the resolved map; ``road_bank``: whether the road bank is an
+    input (``bank_source`` topic); ``None``: if and only if the map names one (``--live``,
+    where the node's parameter decides)."""
     infos, err = bag_topics(path)
     if isinstance(topic_map, TopicMap):
+        if road_bank is not None and bool(topic_map.road_bank) != road_bank:
+            raise ReplayError(
+                "bank_source topic needs a road_bank topic in the topic map"
+                if road_bank
+                else f"topic map road_bank={topic_map.road_bank}: the road bank is an input "
+                "only with bank_source topic"
+            )
         return infos, topic_map
     given = parse_topic_map(topic_map) if isinstance(topic_map, str) else topic_map
+    if road_bank is None:
+        road_bank = bool(given and given.get("road_bank", "").lower() not in ("", "none"))
     try:
-        return infos, resolve_topic_map(infos, given)
+        return infos, resolve_topic_map(infos, given, road_bank=road_bank)
     except ReplayError:
         if err is not None:  # the fault explains it better than the topic list
             raise ReplayError(str(err)) from None
