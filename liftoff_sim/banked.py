@@ -33,7 +33,7 @@ __all__ = ["BankedDrive", "quasi_static_drive", "ramp_profile"]
 
 #: Stamp of ``t = 0`` (ns since the epoch), as the dynamic synthesiser's.
 START_TIME_NS = 1_700_000_000 * 1_000_000_000
-_BANK_STEP_RAD = 1e-4  # banks are grouped to this resolution for the vectorised solves
+_BANK_STEP_RAD = 5e-4  # banks are grouped to this resolution (0.03 deg) for vectorised solves
 
 
 @dataclass(frozen=True)

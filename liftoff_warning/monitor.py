@@ -128,6 +128,7 @@ class MonitorParams:
     bank_filter_tau_s: float = 1.0
     bank_timeout_s: float = 0.5
     bank_bias_tau_s: float = 5.0
+    bank_roll_deadband_rad: float = 0.01
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the parameter and allowed range if inconsistent."""
@@ -222,6 +223,12 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         "straight road, and the straight driving needed before the estimate is used (s; 0 = "
         "not learned)",
     ),
+    "bank_roll_deadband_rad": (
+        0.0,
+        0.1,
+        "estimate: superelevation below which the measured roll is not corrected; above it "
+        "by the estimate minus this (rad; the limits use the whole estimate)",
+    ),
 }
 
 #: Allowed values and meaning of the parameters that are words, not numbers (validation,
@@ -270,8 +277,9 @@ class Evaluation(NamedTuple):
     #: road roll the margins were corrected for (rad, REP 103, + = right side down; 0 with
     #: ``bank_source`` zero or on a fallback).  ``roll_rad`` is then the box roll relative to
     #: the road (IMU roll minus this; with ``estimate`` only where the road is superelevated
-    #: for the turn); the superelevation of the turn (+ = falls toward its centre) is
-    #: ``-turn_direction * road_bank_rad`` (limits on a straight: flat road).
+    #: for the turn, less ``bank_roll_deadband_rad``); the superelevation of the turn
+    #: (+ = falls toward its centre) is ``-turn_direction * road_bank_rad`` (a straight's
+    #: limits are the flat road's).
     road_bank_rad: float = 0.0
 
 
@@ -752,11 +760,15 @@ class LiftoffMonitor:
             self._bank_used = phi_road
             # a straight has no curve centre to fall toward: limits of the flat road there
             bank = 0.0 if straight else -(1 if kappa > 0 else -1) * phi_road
-            # The estimate cannot tell an adverse bank from roll the model does not explain
-            # (a heavier or softer trailer): an adverse estimate lowers the limits but leaves
-            # the measured roll as it is, so it is never less cautious than "zero".
-            if bank > 0.0 or self._bank_mode != _BANK_ESTIMATE:
+            if self._bank_mode != _BANK_ESTIMATE:
                 roll = roll - phi_road
+            elif bank > p.bank_roll_deadband_rad:
+                # The estimate cannot tell an adverse bank from roll the model does not
+                # explain (a heavier or softer trailer): an adverse estimate lowers the
+                # limits but leaves the measured roll as it is (never less cautious than
+                # "zero"); a superelevation corrects the roll by its part beyond the
+                # estimate's own error (1 % of speed or yaw rate is 0.2-0.3 deg at 3 m/s^2).
+                roll = roll - phi_road * (bank - p.bank_roll_deadband_rad) / bank
             if isinstance(tab, BankedTable):
                 b_off = tab.clamp_bank(bank)
                 v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff, bank)
@@ -941,7 +953,9 @@ class LiftoffMonitor:
         Consequence: in a steady turn any roll beyond the model's (a heavier or softer
         trailer) is read as an adverse bank; that lowers the liftoff limits (safe-sided),
         and the roll is then not corrected (see :meth:`_margins`), so the roll ratio and
-        excess see it as with ``zero``.
+        excess see it as with ``zero``; a superelevation corrects the roll only beyond
+        ``bank_roll_deadband_rad`` (for a light box, liftoff roll 1.5 deg, the estimate's
+        0.3 deg error from 1 % of speed would be a fifth of its roll ratio).
         """
         p = self.params
         age = now - self._ay_stamp
