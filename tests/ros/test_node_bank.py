@@ -37,7 +37,8 @@ def test_node_and_offline_replay_agree_with_a_bank_source(tmp_path, monkeypatch,
     offline = replay_offline(bag, table, MonitorParams(bank_source=source), tmap)
     assert offline.error is None
     levels = set(offline.series.level.tolist()) - {Level.UNAVAILABLE}
-    assert levels == {Level.OK}, levels  # the banked limits: no false ADVISORY
+    # the banked limits: OK, but for the flat-road ADVISORY while the bank topic is silent
+    assert levels == ({Level.OK, Level.ADVISORY} if source == "topic" else {Level.OK}), levels
     monkeypatch.setenv("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
     args = ["-p", "use_sim_time:=true", "-p", "trailer:=thesis-loaded"]
     node = NodeProcess([*args, "-p", f"bank_source:={source}", *tmap.node_remaps()])
