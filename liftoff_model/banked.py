@@ -10,6 +10,8 @@ read as a one-node table at its own bank, so old files stay loadable.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import json
 import math
 from collections.abc import Sequence
@@ -70,33 +72,42 @@ class BankedTable:
         """Liftoff lateral acceleration at ``|kappa|``, a direction and a bank (m/s^2; nan if
         none), linear in bank between the neighbouring tables."""
         j, u, _ = self._bracket(float(bank_rad))
+        if u == 1.0:
+            j, u = j + 1, 0.0
         lo = self.tables[j].accel_limit(curvature_abs_per_m, direction)
-        if self.bank_rad.size == 1 or math.isnan(u):
+        if self.bank_rad.size == 1 or math.isnan(u) or u == 0.0:
             return lo
         hi = self.tables[j + 1].accel_limit(curvature_abs_per_m, direction)
         return (1 - u) * lo + u * hi
 
+    @functools.cached_property
+    def _banks(self) -> tuple[float, ...]:
+        return tuple(float(x) for x in self.bank_rad)
+
     def _bracket(self, bank: float) -> tuple[int, float, bool]:
-        b = self.bank_rad
-        if b.size == 1:
-            return 0, 0.0, bank == float(b[0])
+        b = self._banks
+        n = len(b)
+        if n == 1:
+            return 0, 0.0, bank == b[0]
         if not math.isfinite(bank):
             return 0, math.nan, False
         if bank <= b[0]:
-            return 0, 0.0, bank == float(b[0])
+            return 0, 0.0, bank == b[0]
         if bank >= b[-1]:
-            return b.size - 2, 1.0, bank == float(b[-1])
-        j = int(np.searchsorted(b, bank, side="right")) - 1
-        return j, (bank - float(b[j])) / float(b[j + 1] - b[j]), True
+            return n - 2, 1.0, bank == b[-1]
+        j = bisect.bisect_right(b, bank) - 1
+        return j, (bank - b[j]) / (b[j + 1] - b[j]), True
 
     def limits(self, curvature_per_m: float, bank_rad: float = 0.0) -> Limits:
         """Bilinear lookup at a signed curvature and a road bank (fast path)."""
         j, u, inside_b = self._bracket(float(bank_rad))
         if math.isnan(u):
             return Limits(math.nan, math.nan, math.nan, 0, False, False)
+        if u == 1.0:  # at (or held at) the last node: one table (fast path of the monitor)
+            j, u = j + 1, 0.0
         lo = self.tables[j].limits(curvature_per_m)
-        if self.bank_rad.size == 1:
-            return lo._replace(in_table=lo.in_table and inside_b)
+        if self.bank_rad.size == 1 or u == 0.0:
+            return lo if inside_b or not lo.in_table else lo._replace(in_table=False)
         hi = self.tables[j + 1].limits(curvature_per_m)
         a = (1 - u) * lo.lateral_accel_mps2 + u * hi.lateral_accel_mps2
         psi = (1 - u) * lo.roll_rad + u * hi.roll_rad
@@ -119,8 +130,10 @@ class BankedTable:
     ) -> float:
         """Steady suspension roll (REP 103 sign), interpolated in bank too (rad)."""
         j, u, _ = self._bracket(float(bank_rad))
+        if u == 1.0:
+            j, u = j + 1, 0.0
         lo = self.tables[j].expected_roll_rad(curvature_per_m, lateral_accel_mps2)
-        if self.bank_rad.size == 1 or math.isnan(u):
+        if self.bank_rad.size == 1 or math.isnan(u) or u == 0.0:
             return lo
         hi = self.tables[j + 1].expected_roll_rad(curvature_per_m, lateral_accel_mps2)
         return (1 - u) * lo + u * hi
