@@ -82,8 +82,9 @@ def check_topic_map(text: str | None) -> None:
         raise FleetUserError(str(exc)) from None
 
 
-def load_trailer_table(source: str) -> LoadedTrailer:
-    """Table for a preset / TOML / JSON table (``service.load_liftoff_table``).
+def load_trailer_table(source: str, banks_rad: Sequence[float] | None = None) -> LoadedTrailer:
+    """Table for a preset / TOML / JSON table (``service.load_liftoff_table``); over
+    curvature x bank with ``banks_rad`` (``service.banks_for(params.bank_source)``).
 
     Raises
     ------
@@ -91,7 +92,7 @@ def load_trailer_table(source: str) -> LoadedTrailer:
         The model's one-line message for a bad trailer.
     """
     try:
-        loaded = load_liftoff_table(source, ())
+        loaded = load_liftoff_table(source, (), banks_rad)
     except (ConfigError, OSError) as exc:
         raise FleetUserError(f"trailer {source!r}: {exc}") from None
     label = f"{loaded.table.trailer.name} ({loaded.description})"

@@ -174,6 +174,7 @@ def prepare(
     from liftoff_warning.fleet import inputs as inp
     from liftoff_warning.fleet.tasks import DriveSpec, RunOptions
     from liftoff_warning.monitor import MonitorParams
+    from liftoff_warning.service import banks_for
 
     if not heartbeat_period_s > 0:
         raise adapter.FleetUserError("--heartbeat must be positive")
@@ -192,7 +193,7 @@ def prepare(
             err = f"no row of --trailer-map {trailer_map} matches {f.path}"
             t = ""
         elif t not in trailers:
-            trailers[t] = adapter.load_trailer_table(t)
+            trailers[t] = adapter.load_trailer_table(t, banks_for(mparams.bank_source))
         key = store.cache_key(
             f.path,
             f.size,
