@@ -233,7 +233,14 @@ def replay_live(
         gone = missing()
         if gone:
             cmd = " ".join(
-                [NODE_NAME, "--ros-args", "-p", "use_sim_time:=true", *tmap.node_remaps()]
+                [
+                    NODE_NAME,
+                    "--ros-args",
+                    "-p",
+                    "use_sim_time:=true",
+                    *(["-p", "bank_source:=topic"] if tmap.road_bank else []),
+                    *tmap.node_remaps(),
+                ]
             )
             dom = os.environ.get("ROS_DOMAIN_ID", "0 (unset)")
             rng = os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET (unset)")
