@@ -15,6 +15,7 @@ from dataclasses import asdict
 from typing import Any
 
 from liftoff_model import DEFAULT_PRESET, MODEL_VERSION, ConfigError
+from liftoff_model.banked import BankedTable
 from liftoff_model.errors import LiftoffError
 from liftoff_model.table import LiftoffTable
 from liftoff_warning.monitor import MonitorParams
@@ -44,7 +45,7 @@ class FleetUserError(LiftoffError):
 class LoadedTrailer:
     """A liftoff table plus the label ``liftoff-replay`` prints for it."""
 
-    def __init__(self, source: str, table: LiftoffTable, label: str) -> None:
+    def __init__(self, source: str, table: LiftoffTable | BankedTable, label: str) -> None:
         self.source = source
         self.table = table
         self.label = label
@@ -81,8 +82,9 @@ def check_topic_map(text: str | None) -> None:
         raise FleetUserError(str(exc)) from None
 
 
-def load_trailer_table(source: str) -> LoadedTrailer:
-    """Table for a preset / TOML / JSON table (``service.load_liftoff_table``).
+def load_trailer_table(source: str, banks_rad: Sequence[float] | None = None) -> LoadedTrailer:
+    """Table for a preset / TOML / JSON table (``service.load_liftoff_table``); over
+    curvature x bank with ``banks_rad`` (``service.banks_for(params.bank_source)``).
 
     Raises
     ------
@@ -90,7 +92,7 @@ def load_trailer_table(source: str) -> LoadedTrailer:
         The model's one-line message for a bad trailer.
     """
     try:
-        loaded = load_liftoff_table(source, ())
+        loaded = load_liftoff_table(source, (), banks_rad)
     except (ConfigError, OSError) as exc:
         raise FleetUserError(f"trailer {source!r}: {exc}") from None
     label = f"{loaded.table.trailer.name} ({loaded.description})"
@@ -99,7 +101,7 @@ def load_trailer_table(source: str) -> LoadedTrailer:
 
 def replay_drive(
     path: str | os.PathLike[str],
-    table: LiftoffTable,
+    table: LiftoffTable | BankedTable,
     params: MonitorParams,
     topic_map: str | None,
     *,
