@@ -21,6 +21,7 @@ from liftoff_model import DEFAULT_PRESET, ConfigError, build_table
 from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.config import load_trailer, trailer_to_dict
 from liftoff_model.errors import report
+from liftoff_model.statics import box_weight_from_axle_load
 from liftoff_warning.calibration import CalibrationError, CalibrationParams
 from liftoff_warning.calibration.report import estimate_to_dict
 from liftoff_warning.replay import ReplayError, replay_offline
@@ -68,6 +69,14 @@ def _parser() -> argparse.ArgumentParser:
         help="measured cargo-box weight (N; e.g. from axle loads); default the "
         "configured weight (then only weight x CG height is learned)",
     )
+    p.add_argument(
+        "--axle-load",
+        type=float,
+        default=None,
+        metavar="N",
+        help="static rear axle-group load, both sides (N; trailer EBS or bellows reading at "
+        "rest on a level road): the box weight by the moment balance about the fifth wheel",
+    )
     p.add_argument("-o", "--output", metavar="TRAILER.toml", help="write the estimated trailer")
     p.add_argument("--json", action="store_true", help="print the estimate as JSON")
     return p
@@ -85,10 +94,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "give a preset or a TOML file"
             )
         trailer = load_trailer(source, args.overrides)
+        weight = args.weight
+        if args.axle_load is not None:
+            if weight is not None:
+                raise CalibrationError("give --weight or --axle-load, not both")
+            weight = box_weight_from_axle_load(trailer, args.axle_load)
         svc = CalibrationService(
             trailer,
             CalibrationMode.ADVISE,
-            params=CalibrationParams(roll_bias_rad=args.roll_bias, known_box_weight_n=args.weight),
+            params=CalibrationParams(roll_bias_rad=args.roll_bias, known_box_weight_n=weight),
         )
         table = build_table(trailer)
         errors = []

@@ -340,6 +340,21 @@ def test_replay_and_calibrate_cli(tmp_path, capsys):
     assert tr.cg_height_m == pytest.approx(doc["cg_height_m"])
     assert cal_main(["/nonexistent.mcap"]) == 2
     assert "no such file" in capsys.readouterr().err
+    # the axle-load reading gives the weight (the configured trailer's own load: unchanged)
+    from liftoff_model.statics import axle_load_n
+
+    n = axle_load_n(lm.load_trailer("thesis-loaded"))
+    assert cal_main([bag, "--axle-load", f"{0.8 * n}", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert (
+        doc["weight_measured"]
+        and doc["box_weight_n"] < lm.load_trailer("thesis-loaded").box_weight_n
+    )
+    assert cal_main([bag, "--axle-load", "-3"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "axle_load = -3.0 N" in err
+    assert cal_main([bag, "--axle-load", f"{n}", "--weight", "1e5"]) == 2
+    assert "not both" in capsys.readouterr().err
 
 
 # -- one short MuJoCo plant drive -----------------------------------------------------------
