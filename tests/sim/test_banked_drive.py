@@ -48,8 +48,10 @@ def test_imu_roll_is_road_roll_plus_box_roll_and_ay_is_consistent(side) -> None:
         road=Road(bank_rad=float(d.superelevation_rad[-1])),
     )
     assert side * d.imu_roll_rad[-1] == pytest.approx(float(st.roll_rad), abs=1e-12)
-    # flat part: the thesis's steady roll (zero there on the straight)
-    assert d.imu_roll_rad[0] == 0.0 and d.lateral_specific_force_mps2[0] == 0.0
+    # flat part: the thesis's steady roll (zero there on the straight, to rounding: the
+    # symmetric trailer's rest roll is a solver's root, ~1e-15)
+    assert d.imu_roll_rad[0] == pytest.approx(0.0, abs=1e-12)
+    assert d.lateral_specific_force_mps2[0] == pytest.approx(0.0, abs=1e-12)
     flat = build_table(tr)
     assert d.imu_roll_rad[0] == pytest.approx(flat.expected_roll_rad(0.0, 0.0), abs=1e-9)
 
