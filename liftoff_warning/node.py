@@ -8,7 +8,9 @@ Topics (relative names, remap with ``-r speed:=/vehicle/twist`` etc.)
     ``speed`` (geometry_msgs/TwistStamped, in), ``yaw_rate`` and ``roll`` (sensor_msgs/Imu,
     in; remapped to the same topic they share one subscription), ``road_bank``
     (geometry_msgs/QuaternionStamped, in, only with ``bank_source:=topic``: the road's REP
-    103 roll), ``liftoff/margin``
+    103 roll), ``axle_load`` (geometry_msgs/WrenchStamped, in, optional, only with
+    ``calibration`` advise or apply: the rear axle group's load ``wrench.force.z`` in N,
+    the calibration's weight), ``liftoff/margin``
     (LiftoffMargin, every evaluation), ``liftoff/warning`` (LiftoffWarning, latched, on level
     changes and every ``heartbeat_period_s``), ``/diagnostics`` (DiagnosticArray).
 
@@ -31,7 +33,7 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import QuaternionStamped, TwistStamped
+from geometry_msgs.msg import QuaternionStamped, TwistStamped, WrenchStamped
 from liftoff_msgs.msg import LiftoffCalibration, LiftoffMargin, LiftoffWarning
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -292,7 +294,7 @@ class LiftoffWarningNode(Node):
             self._calib = self._calibration_service()
         except (ConfigError, CalibrationError) as exc:
             raise StartupError(str(exc)) from None
-        self._calibrate = self._calib.on_evaluation if self._calib.enabled else None
+        self._calibrate = self._calib.on_message if self._calib.enabled else None
         self._last_rejected = ""
         self._check_clock = CheckClock()
         self._closed = False
@@ -330,6 +332,10 @@ class LiftoffWarningNode(Node):
             roles += [("yaw_rate", Imu, samples.YAW_RATE), ("roll", Imu, samples.ROLL)]
         if self._bank_topic is not None:  # REP 103 road roll (bank_source topic)
             roles.append(("road_bank", QuaternionStamped, samples.ROAD_BANK))
+        # the calibration's optional weight input: the rear axle group's load (EBS/bellows)
+        self._axle_topic = self.resolve_topic_name("axle_load") if self._calib.enabled else None
+        if self._axle_topic is not None:
+            roles.append(("axle_load", WrenchStamped, samples.AXLE_LOAD))
         for topic, msg_type, role in roles:
             self.create_subscription(
                 msg_type,
@@ -359,6 +365,8 @@ class LiftoffWarningNode(Node):
         )
         if self._bank_topic is not None:
             inputs += f", {self._bank_topic} (road bank)"
+        if self._axle_topic is not None:
+            inputs += f", {self._axle_topic} (axle load, optional)"
         self.get_logger().info(
             f"trailer {self._loaded.table.trailer.name} ({self._loaded.description}), table "
             f"in {self._loaded.build_time_s * 1e3:.0f} ms; inputs {inputs}; executor "
@@ -447,7 +455,7 @@ class LiftoffWarningNode(Node):
                         self._calib = self._calibration_service()
                     except CalibrationError as exc:
                         self.get_logger().error(f"calibration: {exc}")
-                    self._calibrate = self._calib.on_evaluation
+                    self._calibrate = self._calib.on_message
                 self.get_logger().info(
                     f"trailer {pending.table.table.trailer.name} "
                     f"({pending.table.description}): table in "
@@ -480,6 +488,7 @@ class LiftoffWarningNode(Node):
         type_name = samples.ROLE_TYPES[role]
         decode, feed, monitor = samples.decode_cdr, samples.feed, self._monitor
         pub = self._margin_pub.publish
+        axle_role = samples.AXLE_LOAD
 
         def callback(data: bytes) -> None:
             try:
@@ -493,7 +502,9 @@ class LiftoffWarningNode(Node):
             if ev.level_changed:
                 self._publish_warning(ev)
             if self._calibrate is not None:
-                est = self._calibrate(ev)
+                est = self._calibrate(
+                    ev, samples.axle_load(stamp_ns, values) if role == axle_role else None
+                )
                 if est is not None:
                     self._on_calibration(est, ev.stamp_s)
 

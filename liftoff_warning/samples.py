@@ -18,7 +18,11 @@ Rules (each with its reason code, :class:`~liftoff_warning.reasons.InputFault`):
   with ``bank_source`` topic) is the REP 103 roll of the road surface's orientation under
   the trailer relative to gravity, by the same :func:`quaternion_to_roll` (+ = right side
   down; its pitch, the grade, is not used).  A stamped type, not ``std_msgs/Float64``: the
-  monitor's time comes only from header stamps, so staleness and node == replay need one.
+  monitor's time comes only from header stamps, so staleness and node == replay need one;
+- the optional axle load (role :data:`AXLE_LOAD`, ``geometry_msgs/WrenchStamped``
+  ``wrench.force.z``, N, with ``calibration`` advise or apply) goes to the calibration
+  (:func:`axle_load`); for the monitor it is a tick at its stamp (one evaluation per
+  message, as every input).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from liftoff_warning.monitor import Evaluation, LiftoffMonitor
 from liftoff_warning.reasons import InputFault
 
 __all__ = [
+    "AXLE_LOAD",
     "IMU",
     "ROAD_BANK",
     "ROLE_CODES",
@@ -40,6 +45,7 @@ __all__ = [
     "SPEED",
     "YAW_RATE",
     "SampleDecodeError",
+    "axle_load",
     "decode_cdr",
     "feed",
     "quaternion_to_roll",
@@ -48,13 +54,14 @@ __all__ = [
 
 NS = 1_000_000_000
 #: Input roles as small ints (the replay's hot loop and the node's callbacks).
-SPEED, IMU, YAW_RATE, ROLL, ROAD_BANK = 0, 1, 2, 3, 4
+SPEED, IMU, YAW_RATE, ROLL, ROAD_BANK, AXLE_LOAD = 0, 1, 2, 3, 4, 5
 ROLE_CODES = {
     "speed": SPEED,
     "imu": IMU,
     "yaw_rate": YAW_RATE,
     "roll": ROLL,
     "road_bank": ROAD_BANK,
+    "axle_load": AXLE_LOAD,
 }
 #: Which layout each role reads.
 ROLE_TYPES = {
@@ -63,6 +70,7 @@ ROLE_TYPES = {
     YAW_RATE: "sensor_msgs/msg/Imu",
     ROLL: "sensor_msgs/msg/Imu",
     ROAD_BANK: "geometry_msgs/msg/QuaternionStamped",
+    AXLE_LOAD: "geometry_msgs/msg/WrenchStamped",
 }
 # Imu columns of FAST_LAYOUTS["sensor_msgs/msg/Imu"].fields
 _IMU_FIELDS = FAST_LAYOUTS["sensor_msgs/msg/Imu"].fields
@@ -160,6 +168,16 @@ def feed(monitor: LiftoffMonitor, role: int, stamp_ns: int, v: Sequence[float]) 
         return monitor.on_yaw_rate(t, v[_WZ], fault or (_NOT_PROVIDED if v[_WCOV] == -1.0 else 0))
     if role == ROAD_BANK:
         return monitor.on_road_bank(t, quaternion_to_roll(v[0], v[1], v[2], v[3]), fault)
+    if role == AXLE_LOAD:  # the calibration's input (see axle_load); the monitor only ticks
+        return monitor.check(t)
     roll_fault = fault or (_NOT_PROVIDED if v[_OCOV] == -1.0 else 0)
     roll = quaternion_to_roll(v[_QX], v[_QY], v[_QZ], v[_QW]) if not roll_fault else math.nan
     return monitor.on_roll(t, roll, roll_fault)
+
+
+def axle_load(stamp_ns: int, v: Sequence[float]) -> tuple[float, float]:
+    """``(stamp s, load N)`` of an axle-load message (``wrench.force.z``, the road's force on
+    the rear axle group's tyres, + up); a zero stamp gives 0.0 s, which the calibration
+    refuses (:meth:`~liftoff_warning.service.CalibrationService.on_axle_load`)."""
+    sec, nsec = divmod(stamp_ns, NS)
+    return (sec + nsec * 1e-9 if stamp_ns else 0.0), v[0]

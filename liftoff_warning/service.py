@@ -355,6 +355,17 @@ class CalibrationService:
         self.store.save(self.trailer_id, self._fp, self.segments)
         return self._refit()
 
+    def on_message(
+        self, ev: Evaluation, axle_load: tuple[float, float] | None = None
+    ) -> CalibrationEstimate | None:
+        """After each input message's evaluation (node and replay alike): the evaluation,
+        then the axle load ``(stamp s, N)`` if the message was one.  The newest estimate
+        produced, or None."""
+        est = self.on_evaluation(ev)
+        if axle_load is not None:
+            est = self.on_axle_load(*axle_load) or est
+        return est
+
     def on_axle_load(self, stamp_s: float, load_n: float) -> CalibrationEstimate | None:
         """A rear axle-group load sample (N, both sides; trailer EBS or air bellows).
 

@@ -79,6 +79,14 @@ FAST_LAYOUTS: dict[str, FastLayout] = {
         struct.Struct(">4dd64x3dd64x3dd"),
         296,
     ),
+    # the optional axle_load input of the calibration (rear axle group's vertical load, N)
+    "geometry_msgs/msg/WrenchStamped": FastLayout(
+        "geometry_msgs/msg/WrenchStamped",
+        ("wrench.force.z",),
+        struct.Struct("<16xd"),
+        struct.Struct(">16xd"),
+        24,
+    ),
     # the optional road_bank input (REP 103 road roll from the quaternion's roll)
     "geometry_msgs/msg/QuaternionStamped": FastLayout(
         "geometry_msgs/msg/QuaternionStamped",
@@ -98,6 +106,8 @@ _CANON_TEXT = {
     "geometry_msgs/msg/Twist": "Vector3 linear\nVector3 angular",
     "geometry_msgs/msg/TwistStamped": "std_msgs/Header header\nTwist twist",
     "geometry_msgs/msg/QuaternionStamped": "std_msgs/Header header\nQuaternion quaternion",
+    "geometry_msgs/msg/Wrench": "Vector3 force\nVector3 torque",
+    "geometry_msgs/msg/WrenchStamped": "std_msgs/Header header\nWrench wrench",
     "sensor_msgs/msg/Imu": (
         "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\n"
         "float64[9] orientation_covariance\ngeometry_msgs/Vector3 angular_velocity\n"

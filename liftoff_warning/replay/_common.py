@@ -12,6 +12,7 @@ PROG = "liftoff-replay"
 SPEED_TYPE = "geometry_msgs/msg/TwistStamped"
 IMU_TYPE = "sensor_msgs/msg/Imu"
 BANK_TYPE = "geometry_msgs/msg/QuaternionStamped"
+AXLE_TYPE = "geometry_msgs/msg/WrenchStamped"
 TRUTH_TYPE = "liftoff_msgs/msg/DriveTruth"
 MARGIN_TYPE = "liftoff_msgs/msg/LiftoffMargin"
 WARNING_TYPE = "liftoff_msgs/msg/LiftoffWarning"
@@ -22,7 +23,7 @@ NS = 1_000_000_000
 #: /clock publication grid of the live replay, emulated by the offline heartbeat timer.
 CLOCK_TICK_NS = 50_000_000
 ALARMS = (Level.ADVISORY, Level.WARNING, Level.CRITICAL)
-ROLE_KEYS = ("speed", "yaw_rate", "roll", "imu", "truth", "road_bank")
+ROLE_KEYS = ("speed", "yaw_rate", "roll", "imu", "truth", "road_bank", "axle_load")
 
 
 class ReplayError(LiftoffError):

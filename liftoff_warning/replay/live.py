@@ -116,7 +116,7 @@ def replay_live(
     if not (rate > 0 and math.isfinite(rate)):
         raise ReplayError(f"--rate {rate}: must be a positive number")
     path = os.fspath(path)
-    infos, tmap = topic_map_for(path, topic_map, road_bank=None)
+    infos, tmap = topic_map_for(path, topic_map, road_bank=None, axle_load=None)
     types = {t.topic: norm_type(t.type_name) for t in infos}
     inputs = tmap.input_topics
     total = sum(t.message_count for t in infos if t.topic in inputs)

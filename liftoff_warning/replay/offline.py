@@ -127,7 +127,12 @@ def replay_offline(
     path = os.fspath(path)
     monitor = LiftoffMonitor(table, params)
     # the road bank is an input exactly when the node subscribes to it
-    infos, tmap = topic_map_for(path, topic_map, road_bank=monitor.params.bank_source == "topic")
+    infos, tmap = topic_map_for(
+        path,
+        topic_map,
+        road_bank=monitor.params.bank_source == "topic",
+        axle_load=calibration is not None and calibration.enabled,
+    )
     roles = tmap.reader_roles()
     inputs = tmap.input_topics
     counts = dict.fromkeys(inputs, 0)
@@ -144,6 +149,7 @@ def replay_offline(
         outs = Outputs(writer, frame_id)
     hb = HeartbeatTimer(heartbeat_period_s)
     feed = samples.feed
+    axle_role = samples.AXLE_LOAD
     add = acc.add
     err: BagError | None = None
     started = False
@@ -192,7 +198,12 @@ def replay_offline(
                         if ev.level_changed:
                             outs.warning(annotate(ev) if annotate else ev, lg)
                     # after the outputs, as in the node's input callback
-                    if calibration is not None and calibration.on_evaluation(ev) is not None:
+                    if calibration is not None and (
+                        calibration.on_message(
+                            ev, samples.axle_load(st, v) if role_code[ri] == axle_role else None
+                        )
+                        is not None
+                    ):
                         new_table = calibration.take_table()
                         if new_table is not None:
                             monitor.set_table(new_table)

@@ -12,6 +12,7 @@ from mcap.reader import make_reader
 from liftoff_warning.bagio import BagError, TopicInfo, list_topics
 
 from ._common import (
+    AXLE_TYPE,
     BANK_TYPE,
     IMU_TYPE,
     ROLE_KEYS,
@@ -40,6 +41,10 @@ class TopicMap:
         ``geometry_msgs/msg/QuaternionStamped`` topic of the road's orientation (REP 103
         roll), the node's ``road_bank`` input with ``bank_source`` topic; ``None``: not an
         input (the node subscribes to it only with that source).
+    axle_load : str or None
+        ``geometry_msgs/msg/WrenchStamped`` topic of the rear axle group's load
+        (``wrench.force.z``, N), the calibration's optional weight input (``calibration``
+        advise or apply); ``None``: not an input.
     """
 
     speed: str
@@ -47,6 +52,7 @@ class TopicMap:
     roll: str
     truth: str | None = None
     road_bank: str | None = None
+    axle_load: str | None = None
 
     @property
     def shared_imu(self) -> bool:
@@ -57,8 +63,7 @@ class TopicMap:
     def input_topics(self) -> tuple[str, ...]:
         """The distinct input topics, speed first."""
         topics = [self.speed, self.yaw_rate, self.roll]
-        if self.road_bank:
-            topics.append(self.road_bank)
+        topics += [t for t in (self.road_bank, self.axle_load) if t]
         return tuple(dict.fromkeys(topics))
 
     def reader_roles(self) -> dict[str, str]:
@@ -69,26 +74,28 @@ class TopicMap:
             out = {"speed": self.speed, "yaw_rate": self.yaw_rate, "roll": self.roll}
         if self.road_bank:
             out["road_bank"] = self.road_bank
+        if self.axle_load:
+            out["axle_load"] = self.axle_load
         return out
 
     def roles_of(self, topic: str) -> str:
         """Human description of what ``topic`` feeds."""
-        roles = ("speed", "yaw_rate", "roll", "road_bank")
+        roles = ("speed", "yaw_rate", "roll", "road_bank", "axle_load")
         names = [n for n in roles if getattr(self, n) == topic]
         return " + ".join(names)
 
     def node_remaps(self) -> list[str]:
         """``-r`` arguments that make the node subscribe to these topics."""
         out: list[str] = []
-        for n in ("speed", "yaw_rate", "roll", "road_bank"):
+        for n in ("speed", "yaw_rate", "roll", "road_bank", "axle_load"):
             if getattr(self, n):
                 out += ["-r", f"{n}:={getattr(self, n)}"]
         return out
 
 
 def parse_topic_map(text: str | None) -> dict[str, str]:
-    """Parse ``speed=/a,yaw_rate=/b,roll=/b[,truth=/t][,road_bank=/r]`` (``imu=/b`` sets
-    both IMU roles).
+    """Parse ``speed=/a,yaw_rate=/b,roll=/b[,truth=/t][,road_bank=/r][,axle_load=/w]``
+    (``imu=/b`` sets both IMU roles).
 
     ``truth=none`` (or ``truth=``) disables the truth topic.
 
@@ -111,7 +118,7 @@ def parse_topic_map(text: str | None) -> dict[str, str]:
                 f"--topic-map item {item!r}: expected ROLE=TOPIC with ROLE one of "
                 f"{', '.join(ROLE_KEYS)}"
             )
-        if key not in ("truth", "road_bank") and not value:
+        if key not in ("truth", "road_bank", "axle_load") and not value:
             raise ReplayError(f"--topic-map item {item!r}: empty topic")
         if key == "imu":
             out["yaw_rate"] = out["roll"] = value
@@ -121,7 +128,11 @@ def parse_topic_map(text: str | None) -> dict[str, str]:
 
 
 def resolve_topic_map(
-    infos: Sequence[TopicInfo], given: Mapping[str, str] | None = None, *, road_bank: bool = False
+    infos: Sequence[TopicInfo],
+    given: Mapping[str, str] | None = None,
+    *,
+    road_bank: bool = False,
+    axle_load: bool = False,
 ) -> TopicMap:
     """Complete a (possibly empty) role -> topic mapping from the bag's topics.
 
@@ -138,7 +149,10 @@ def resolve_topic_map(
     4. with ``road_bank`` (the monitor's ``bank_source`` is topic) the road bank: the
        given topic, else the QuaternionStamped topic named ``road_bank``, else the single
        topic of that type; none is an error.  Without ``road_bank`` a given road bank topic
-       is an error (the node would not subscribe to it).
+       is an error (the node would not subscribe to it);
+    5. with ``axle_load`` (calibration advise or apply) the axle load: the given topic,
+       else the WrenchStamped topic named ``axle_load``, else none (optional; ``none``
+       disables it).  Without ``axle_load`` a given axle-load topic is an error.
 
     Raises
     ------
@@ -251,7 +265,18 @@ def resolve_topic_map(
                         f"{listing(infos)}"
                     )
                 bank = cands[0]
-    return TopicMap(speed, yaw, roll, roles.get("truth"), bank)
+    axle_given = given.get("axle_load", "")
+    axle: str | None = None
+    if axle_given and axle_given.lower() != "none":
+        if not axle_load:
+            raise ReplayError(
+                f"--topic-map axle_load={axle_given}: the axle load is an input only with "
+                "--param calibration=advise or apply"
+            )
+        axle = checked("axle_load", axle_given, AXLE_TYPE)
+    elif axle_load and not axle_given:
+        axle = named(("axle_load",), AXLE_TYPE, "axle_load")
+    return TopicMap(speed, yaw, roll, roles.get("truth"), bank, axle)
 
 
 def bag_topics(path: str) -> tuple[list[TopicInfo], BagError | None]:
@@ -270,10 +295,12 @@ def topic_map_for(
     topic_map: TopicMap | Mapping[str, str] | str | None,
     *,
     road_bank: bool | None = False,
+    axle_load: bool | None = False,
 ) -> tuple[list[TopicInfo], TopicMap]:
     """The bag's topics and the resolved map; ``road_bank``: whether the road bank is an
-    input (``bank_source`` topic); ``None``: if and only if the map names one (``--live``,
-    where the node's parameter decides)."""
+    input (``bank_source`` topic), ``axle_load``: whether the axle load is (calibration on);
+    ``None``: if and only if the map names one (``--live``, where the node's parameters
+    decide)."""
     infos, err = bag_topics(path)
     if isinstance(topic_map, TopicMap):
         if road_bank is not None and bool(topic_map.road_bank) != road_bank:
@@ -287,8 +314,10 @@ def topic_map_for(
     given = parse_topic_map(topic_map) if isinstance(topic_map, str) else topic_map
     if road_bank is None:
         road_bank = bool(given and given.get("road_bank", "").lower() not in ("", "none"))
+    if axle_load is None:  # --live: only a named one (the node's calibration decides)
+        axle_load = bool(given and given.get("axle_load", "").lower() not in ("", "none"))
     try:
-        return infos, resolve_topic_map(infos, given, road_bank=road_bank)
+        return infos, resolve_topic_map(infos, given, road_bank=road_bank, axle_load=axle_load)
     except ReplayError:
         if err is not None:  # the fault explains it better than the topic list
             raise ReplayError(str(err)) from None

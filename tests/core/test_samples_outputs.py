@@ -212,3 +212,30 @@ def test_padding_is_zero_and_output_is_reproducible() -> None:
 )
 def test_stamp_parts(t: float, parts: tuple[int, int]) -> None:
     assert outputs.stamp_parts(t) == parts
+
+
+def test_axle_load_decode_and_tick(tmp_path: Path) -> None:
+    """WrenchStamped force.z through both paths; for the monitor an axle load is a tick."""
+    bag = tmp_path / "w.mcap"
+    with BagWriter(bag) as w:
+        w.add_topic("/axle_load", "geometry_msgs/msg/WrenchStamped")
+        for i in range(5):
+            head = {"stamp": {"sec": 1000 + i, "nanosec": 5}, "frame_id": "base_link" * i}
+            wrench = {"force": {"x": 1.0, "y": 2.0, "z": 9e4 + i}, "torque": {"z": 7.0}}
+            w.write("/axle_load", {"header": head, "wrench": wrench}, (1000 + i) * NS)
+    rows = [
+        (st, v)
+        for b in iter_inputs(bag, {"axle_load": "/axle_load"})
+        for st, v in zip(b.stamp_ns.tolist(), b.values.tolist(), strict=True)
+    ]
+    raw = list(iter_raw(bag, ["/axle_load"]))
+    for i, (rm, (st, v)) in enumerate(zip(raw, rows, strict=True)):
+        got_stamp, got = samples.decode_cdr(rm.type_name, rm.data)
+        assert got_stamp == st == (1000 + i) * NS + 5
+        assert got[0] == v[0] == 9e4 + i
+        assert samples.axle_load(st, v) == (pytest.approx(1000 + i + 5e-9), 9e4 + i)
+    assert samples.axle_load(0, [9e4]) == (0.0, 9e4)  # zero stamp: the service refuses 0 s
+    m = LiftoffMonitor(build_table(load_trailer("thesis-loaded")))
+    ev = samples.feed(m, samples.AXLE_LOAD, 1000 * NS, [9e4])
+    assert ev.level == Level.UNAVAILABLE and m.stats.evaluations == 1
+    assert sum(m.stats.rejected.values()) == 0  # not an input of the monitor: nothing refused

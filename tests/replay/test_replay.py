@@ -788,3 +788,28 @@ def test_level_changes_carry_the_monitor_reason_codes(ramp_bag: Path, table: Lif
     assert (
         json.loads(json.dumps(r.to_dict()))["level_changes"][0]["level"] == r.level_changes[0].level
     )
+
+
+def test_axle_load_topic_rules() -> None:
+    """The calibration's optional axle-load input: found by name, given, or refused."""
+    infos = _infos(
+        ("/vehicle/speed", "geometry_msgs/msg/TwistStamped"),
+        ("/trailer/imu", "sensor_msgs/msg/Imu"),
+        ("/trailer/axle_load", "geometry_msgs/msg/WrenchStamped"),
+        ("/tractor/wrench", "geometry_msgs/msg/WrenchStamped"),
+    )
+    # calibration off: never an input, even when the bag has one
+    assert resolve_topic_map(infos).axle_load is None
+    # on: by name only (another WrenchStamped is not taken by type), optional
+    m = resolve_topic_map(infos, axle_load=True)
+    assert m.axle_load == "/trailer/axle_load"
+    assert m.reader_roles()["axle_load"] == "/trailer/axle_load"
+    assert m.node_remaps()[-2:] == ["-r", "axle_load:=/trailer/axle_load"]
+    assert resolve_topic_map(infos[:2], axle_load=True).axle_load is None
+    given = parse_topic_map("axle_load=/tractor/wrench")
+    assert resolve_topic_map(infos, given, axle_load=True).axle_load == "/tractor/wrench"
+    assert resolve_topic_map(infos, {"axle_load": "none"}, axle_load=True).axle_load is None
+    with pytest.raises(ReplayError, match="axle load is an input only with"):
+        resolve_topic_map(infos, given)
+    with pytest.raises(ReplayError, match="has type sensor_msgs/msg/Imu, axle_load needs"):
+        resolve_topic_map(infos, {"axle_load": "/trailer/imu"}, axle_load=True)
