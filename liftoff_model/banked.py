@@ -14,7 +14,7 @@ import bisect
 import functools
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -71,14 +71,17 @@ class BankedTable:
     ) -> float:
         """Liftoff lateral acceleration at ``|kappa|``, a direction and a bank (m/s^2; nan if
         none), linear in bank between the neighbouring tables."""
+        return self._in_bank(bank_rad, lambda t: t.accel_limit(curvature_abs_per_m, direction))
+
+    def _in_bank(self, bank_rad: float, value: Callable[[LiftoffTable], float]) -> float:
+        """``value`` of the neighbouring bank tables, linear in bank (one table on a node)."""
         j, u, _ = self._bracket(float(bank_rad))
         if u == 1.0:
             j, u = j + 1, 0.0
-        lo = self.tables[j].accel_limit(curvature_abs_per_m, direction)
+        lo = value(self.tables[j])
         if self.bank_rad.size == 1 or math.isnan(u) or u == 0.0:
             return lo
-        hi = self.tables[j + 1].accel_limit(curvature_abs_per_m, direction)
-        return (1 - u) * lo + u * hi
+        return (1 - u) * lo + u * value(self.tables[j + 1])
 
     @functools.cached_property
     def _banks(self) -> tuple[float, ...]:
@@ -129,14 +132,9 @@ class BankedTable:
         self, curvature_per_m: float, lateral_accel_mps2: float, bank_rad: float = 0.0
     ) -> float:
         """Steady suspension roll (REP 103 sign), interpolated in bank too (rad)."""
-        j, u, _ = self._bracket(float(bank_rad))
-        if u == 1.0:
-            j, u = j + 1, 0.0
-        lo = self.tables[j].expected_roll_rad(curvature_per_m, lateral_accel_mps2)
-        if self.bank_rad.size == 1 or math.isnan(u) or u == 0.0:
-            return lo
-        hi = self.tables[j + 1].expected_roll_rad(curvature_per_m, lateral_accel_mps2)
-        return (1 - u) * lo + u * hi
+        return self._in_bank(
+            bank_rad, lambda t: t.expected_roll_rad(curvature_per_m, lateral_accel_mps2)
+        )
 
     def to_document(self) -> dict[str, Any]:
         """JSON-ready document, format ``liftoff-table/2``."""

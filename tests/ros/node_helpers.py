@@ -323,3 +323,14 @@ def assert_same_at_every_stamp(offline: Any, live: Any, *columns: str) -> None:
     assert set(want) == set(got)
     diff = [(t, want[t], got[t]) for t in sorted(want) if want[t] != got[t]]
     assert not diff, f"{len(diff)} stamps differ live: {diff[:5]}"
+
+
+def assert_start_up_errors(cases: dict[str, str]) -> None:
+    """Each ``-p ...`` argument string makes the node exit 2 with one line naming ``needle``."""
+    procs = {args: NodeProcess(args.split()) for args in cases}
+    for args, needle in cases.items():
+        p = procs[args]
+        assert p.wait(30.0) == 2, p.stderr
+        lines = p.stderr.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], p.stderr
+        assert lines[0].startswith("liftoff_warning_node: error: ")

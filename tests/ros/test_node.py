@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
-from node_helpers import LATCHED, Harness, NodeProcess, console_script
+from node_helpers import LATCHED, Harness, NodeProcess, assert_start_up_errors, console_script
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -428,13 +428,7 @@ def test_bad_start_up_parameters_exit_2_with_one_line() -> None:
         "-p warning_speed_ratio:=0.5": "thresholds must increase",
         "-p trailer_overrides:=[T=1in]": "track_width",
     }
-    procs = {args: NodeProcess(args.split()) for args in cases}
-    for args, needle in cases.items():
-        p = procs[args]
-        assert p.wait(30.0) == 2, p.stderr
-        lines = p.stderr.strip().splitlines()
-        assert len(lines) == 1 and needle in lines[0], p.stderr
-        assert lines[0].startswith("liftoff_warning_node: error: ")
+    assert_start_up_errors(cases)
 
 
 def test_console_script_entry_point() -> None:

@@ -68,16 +68,10 @@ def test_node_and_offline_replay_agree_with_a_bank_source(tmp_path, monkeypatch,
 
 
 def test_bad_bank_parameters_exit_2_naming_the_field() -> None:
-    from node_helpers import NodeProcess
+    from node_helpers import assert_start_up_errors
 
     cases = {
         "-p bank_source:=banked": "zero, parameter, topic, estimate",
         "-p bank_source:=topic -p road_bank_rad:=0.9": "road_bank_rad",
     }
-    procs = {args: NodeProcess(args.split()) for args in cases}
-    for args, needle in cases.items():
-        p = procs[args]
-        assert p.wait(30.0) == 2, p.stderr
-        lines = p.stderr.strip().splitlines()
-        assert len(lines) == 1 and needle in lines[0], p.stderr
-        assert lines[0].startswith("liftoff_warning_node: error: ")
+    assert_start_up_errors(cases)
