@@ -83,6 +83,10 @@ class SegmentParams:
     """Below this a curve is not used (the curvature estimate is damped near standstill)."""
     stop_speed_mps: float = 0.5
     forget_after_stop_s: float = 300.0
+    max_road_bank_rad: float = 0.01
+    """A road banked more than this under the trailer (the monitor's ``road_bank_rad``, with
+    ``bank_source`` topic or estimate; 0 otherwise) ends the segment and is not used: the
+    fit is against the flat-road model (about 1 %, 0.6 deg)."""
 
     def validate(self) -> None:
         for name, lo, hi in (
@@ -91,6 +95,7 @@ class SegmentParams:
             ("min_curve_s", 0.5, 120.0),
             ("min_lateral_accel_mps2", 0.05, 10.0),
             ("forget_after_stop_s", 1.0, 86400.0),
+            ("max_road_bank_rad", 0.0, 0.2),
         ):
             v = getattr(self, name)
             if not (math.isfinite(v) and lo <= v <= hi):
@@ -120,6 +125,8 @@ class SegmentDetector:
         self._stop_since = math.inf
         self._stop_reported = False
         self.stops = 0
+        #: evaluations not used because the road under the trailer was banked
+        self.banked_evaluations = 0
 
     def _reset_bin(self) -> None:
         self._b0 = math.nan
@@ -128,11 +135,15 @@ class SegmentDetector:
 
     def add(self, ev: Evaluation) -> tuple[list[Segment], bool]:
         """Take one evaluation; return ``(finished segments, long stop just detected)``."""
-        if not ev.valid:
+        banked = ev.valid and abs(ev.road_bank_rad) > self.params.max_road_bank_rad
+        if not ev.valid or banked:
             out = self._close_run()
             self._bins.clear()
             self._reset_bin()
-            return out, False
+            if not banked:
+                return out, False
+            self.banked_evaluations += 1
+            return out, self._stop(ev.stamp_s, ev.speed_mps)  # a stop on a bank still counts
         t = ev.stamp_s
         stop = self._stop(t, ev.speed_mps)
         if self._n and t - self._b0 >= self.params.bin_s:

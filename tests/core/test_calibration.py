@@ -171,7 +171,7 @@ def test_bad_params_name_the_field(base):
 
 
 # -- segment detection on synthetic evaluations -----------------------------------------
-def _ev(t, v, k, roll, valid=True):
+def _ev(t, v, k, roll, valid=True, bank=0.0):
     return Evaluation(
         t,
         valid,
@@ -181,7 +181,22 @@ def _ev(t, v, k, roll, valid=True):
         curvature_per_m=k,
         lateral_accel_mps2=v * v * k,
         roll_rad=roll,
+        road_bank_rad=bank,
     )
+
+
+@pytest.mark.parametrize(("bank", "used"), [(0.0, True), (0.008, True), (-0.03, False)])
+def test_detector_rejects_banked_curves(bank, used):
+    """A curve on a road banked beyond max_road_bank_rad (bank_source topic/estimate) is not
+    a segment: the fit is against the flat-road model."""
+    det = SegmentDetector()
+    segs = []
+    for i in range(1500):  # 15 s of a steady left curve, 2 m/s^2
+        segs += det.add(_ev(0.01 * i, 20.0, 1 / 200, 0.02, bank=bank))[0]
+    segs += det.flush()
+    curves = [s for s in segs if s.kind == SegmentKind.CURVE]
+    assert bool(curves) == used
+    assert (det.banked_evaluations > 0) == (not used)
 
 
 def test_detector_steady_curve_transient_and_stop():
