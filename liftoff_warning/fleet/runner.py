@@ -10,8 +10,10 @@
   result is written to its part file and dropped as soon as it arrives.
 * Trailer tables are built once on the client and scattered (one copy per worker).
 * The local cluster's workers run without Dask's statistical profiler (it costs ~10 % of
-  the replay's CPU); a real cluster's workers keep their own configuration (set
-  ``distributed.worker.profile.enabled: false`` there for the same saving).
+  the replay's CPU) and with a 32 MiB glibc trim threshold (distributed's 64 KiB makes
+  every replay chunk page-fault anew); a real cluster's workers keep their own
+  configuration (set ``distributed.worker.profile.enabled: false`` and
+  ``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_`` there for the same).
 """
 
 from __future__ import annotations
@@ -78,6 +80,10 @@ class Progress:
             self.stream.flush()
 
 
+#: glibc's trim threshold in the local cluster's workers (see :func:`make_client`).
+WORKER_TRIM_BYTES = 32 << 20
+
+
 def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
     """(client, cluster or None): a loopback LocalCluster, or a client to ``scheduler``."""
     import dask
@@ -87,8 +93,22 @@ def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
         return Client(scheduler, timeout="20s"), None
     # The workers' statistical profiler samples every thread's stack every 10 ms: ~10 % of
     # a replay's CPU (benchmarks/bench_fleet.py), and nobody reads it without a dashboard.
-    # The nannies hand this config to the worker processes they start.
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    # distributed starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB (freed memory goes back
+    # to the OS at once); a replay frees and re-allocates its chunk arrays for every chunk,
+    # so each chunk page-faults again: 3x the minor faults, and 30 bundled drives as 30 tasks
+    # on one worker took 8.2-8.7 s against 7.4-7.5 s in one process; with 32 MiB, 7.7 s.
+    # A finished drive's memory above 32 MiB still goes back.  The event-loop health tick
+    # (20 ms) and the system monitor (0.5 s; it feeds a dashboard there is none of) cost an
+    # idle worker 2.6 % of a core; at 200 ms and 2 s, 1.0 % (a blocked loop is still
+    # reported after 3 s).  The nannies hand this config to the worker processes they start.
+    with dask.config.set(
+        {
+            "distributed.worker.profile.enabled": False,
+            "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": WORKER_TRIM_BYTES,
+            "distributed.admin.tick.interval": "200ms",
+            "distributed.admin.system-monitor.interval": "2s",
+        }
+    ):
         return _local_client(workers)
 
 

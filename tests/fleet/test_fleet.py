@@ -71,10 +71,14 @@ def _profiler_enabled() -> bool:
     return bool(dask.config.get("distributed.worker.profile.enabled"))
 
 
-def test_local_workers_run_without_the_statistical_profiler(client) -> None:
+def test_local_workers_without_the_profiler_and_with_a_large_trim_threshold(client) -> None:
     # ~10 % of a replay's CPU (bench_fleet); the nannies pass the config to the workers
     assert set(client.run(_profiler_enabled).values()) == {False}
     assert _profiler_enabled()  # only the cluster's workers: the caller's config is untouched
+    from liftoff_warning.fleet.runner import WORKER_TRIM_BYTES
+
+    trims = client.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
+    assert set(trims.values()) == {str(WORKER_TRIM_BYTES)}
 
 
 def test_rows_and_errors(first_run, drives: Path) -> None:
