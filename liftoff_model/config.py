@@ -69,8 +69,10 @@ class FieldSpec:
     at: tuple[tuple[int, ...], ...] = ()
     #: the word ``rigid`` is accepted and means an infinite stiffness
     rigid: bool = False
-    #: a documented typical value (the default when absent is the thesis idealisation)
+    #: a documented typical value, a quantity as a config file would give it (the default
+    #: when absent is the thesis idealisation), and where it comes from
     typical: str = ""
+    typical_note: str = ""
 
     def describe_range(self) -> str:
         lo = "[" if self.allow_low else "("
@@ -89,10 +91,24 @@ def _f(
     weight: bool = False,
     rigid: bool = False,
     typical: str = "",
+    typical_note: str = "",
 ) -> FieldSpec:
     attr, at = _ATTRS[symbol]
     return FieldSpec(
-        name, symbol, unit, low, high, meaning, aliases, allow_low, weight, attr, at, rigid, typical
+        name,
+        symbol,
+        unit,
+        low,
+        high,
+        meaning,
+        aliases,
+        allow_low,
+        weight,
+        attr,
+        at,
+        rigid,
+        typical,
+        typical_note,
     )
 
 
@@ -355,7 +371,8 @@ EXTENSION_FIELDS: tuple[FieldSpec, ...] = (
         "together ('rigid' or absent = rigid, the thesis)",
         allow_low=False,
         rigid=True,
-        typical="3.6e6 N/m (tandem, 4 tyres per side x ~0.9 MN/m)",
+        typical="3.6e6 N/m",
+        typical_note="tandem, 4 tyres per side x ~0.9 MN/m",
     ),
     _f(
         "tyre_lateral_stiffness",
@@ -367,7 +384,8 @@ EXTENSION_FIELDS: tuple[FieldSpec, ...] = (
         "('rigid' or absent = rigid)",
         allow_low=False,
         rigid=True,
-        typical="2.0e6 N/m (tandem, 4 tyres per side x ~0.5 MN/m)",
+        typical="2.0e6 N/m",
+        typical_note="tandem, 4 tyres per side x ~0.5 MN/m",
     ),
     _f(
         "suspension_lash",
@@ -822,17 +840,17 @@ def with_values(trailer: Trailer, **changes: Any) -> Trailer:
 
 
 def typical_value(name: str) -> float:
-    """The SI value of an extension field's documented typical value (its leading quantity).
+    """The SI value of an extension field's documented typical value.
 
     ``typical_value("tyre_vertical_stiffness")`` = 3.6e6 (N/m): what a user who knows only
-    "real tyres" would configure; the spec's ``typical`` text is the one place it is said.
+    "real tyres" would configure; the spec's ``typical`` quantity is the one place it is said,
+    parsed as a config file's value is.
     """
     spec = _lookup(EXTENSION_FIELDS).get(name)
     if spec is None or not spec.typical:
         known = ", ".join(s.name for s in EXTENSION_FIELDS if s.typical)
         raise ConfigError(f"no typical value for {name!r} (fields with one: {known})")
-    quantity = spec.typical.split("(")[0].strip()
-    return parse_quantity(spec, quantity, "typical ")
+    return parse_quantity(spec, spec.typical, "typical ")
 
 
 def with_typical(trailer: Trailer, *names: str) -> Trailer:

@@ -734,16 +734,25 @@ class LiftoffMonitor:
             return self._publish(now, False, _UNAVAILABLE, why, None, Reason.OUTSIDE_MODEL)
         return self._publish(now, True, m[0], m[1], m[2], m[3])
 
+    def _turn_state(self) -> tuple[float, float, float, float, bool, float]:
+        """``(v, kappa, roll, yaw rate, straight, curvature for the lookup)`` now: the filtered
+        state every margin computation (the monitor's and the peers') starts from."""
+        kappa = self._curv.value
+        straight = abs(kappa) < self.params.straight_curvature_per_m
+        return (
+            self._speed.value,
+            kappa,
+            self._roll.value,
+            self._in["yaw_rate"].value,
+            straight,
+            0.0 if straight else kappa,
+        )
+
     def _margins(self, now: float) -> tuple[Level, str, tuple[Any, ...], int] | None:
         """Level, reason and the margin fields (in :class:`Evaluation` order) at ``now``."""
         p = self.params
         tab = self.table
-        v = self._speed.value
-        kappa = self._curv.value
-        roll = self._roll.value
-        w = self._in["yaw_rate"].value
-        straight = abs(kappa) < p.straight_curvature_per_m
-        k_eff = 0.0 if straight else kappa
+        v, kappa, roll, w, straight, k_eff = self._turn_state()
         banked = self._bank_mode != _BANK_ZERO
         bank_code = 0
         bank_note = ""

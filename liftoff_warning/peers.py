@@ -92,15 +92,8 @@ class PeerMonitor(LiftoffMonitor):
         raise NotImplementedError
 
     def _margins(self, now: float) -> tuple[Level, str, tuple[Any, ...], int] | None:
-        p = self.params
-        tab = self.table
-        v = self._speed.value
-        kappa = self._curv.value
-        roll = self._roll.value
-        w = self._in["yaw_rate"].value
-        straight = abs(kappa) < p.straight_curvature_per_m
-        k_eff = 0.0 if straight else kappa
-        v_lift, a_lift, roll_lift, side, _, _ = tab.limits(k_eff)
+        v, kappa, roll, w, straight, k_eff = self._turn_state()
+        v_lift, a_lift, roll_lift, side, _, _ = self.table.limits(k_eff)
         if not math.isfinite(a_lift):
             return None
         if straight:
