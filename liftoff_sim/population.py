@@ -53,6 +53,7 @@ import numpy as np
 from liftoff_model import Trailer, load_trailer
 from liftoff_model.table import build_table
 
+from .bagout import sensor_records, truth_record, write_drive_bag
 from .road import Road, Segment, arc, clothoid, lane_change, spiral, straight
 
 #: Label of a drive.
@@ -86,11 +87,7 @@ PRESET_WEIGHTS: dict[str, float] = {
     "random": 0.43,
 }
 
-SPEED_TOPIC = "/vehicle/speed"
-IMU_TOPIC = "/trailer/imu"
-TRUTH_TOPIC = "/truth"
 START_TIME_NS = 1_700_000_000 * 10**9
-_MSG_DIRS = {"liftoff_msgs": str(Path(__file__).resolve().parents[1] / "msg_schemas" / "msg")}
 
 
 # ======================================================================================
@@ -542,12 +539,7 @@ def simulate_spec(spec: DriveSpec, bag_path: str | os.PathLike[str]) -> DriveRec
     return rec
 
 
-def _stamp(ns: int) -> dict[str, int]:
-    return {"sec": int(ns // 1_000_000_000), "nanosec": int(ns % 1_000_000_000)}
-
-
 def _write_bag(path: Path, res: Any, sp: Any, imu: Any, rec: DriveRecord) -> None:
-    from liftoff_warning.bagio import BagWriter
 
     custom = {
         "generator": "liftoff_sim.population (MuJoCo plant, PlantConfig.realistic())",
@@ -561,27 +553,7 @@ def _write_bag(path: Path, res: Any, sp: Any, imu: Any, rec: DriveRecord) -> Non
         "min_load_fraction": repr(rec.min_load_fraction),
         "curvature_onsets_s": json.dumps(rec.curvature_onsets_s),
     }
-    records: list[tuple[int, int, str, dict[str, Any]]] = []
-    for ns, x in zip(sp.stamp_ns.tolist(), sp.linear_x_mps.tolist(), strict=True):
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "base_link"},
-            "twist": {"linear": {"x": x}},
-        }
-        records.append((ns, 0, SPEED_TOPIC, msg))
-    for ns, q, w, f in zip(
-        imu.stamp_ns.tolist(),
-        imu.orientation_xyzw.tolist(),
-        imu.angular_velocity_rps.tolist(),
-        imu.linear_acceleration_mps2.tolist(),
-        strict=True,
-    ):
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "trailer_imu"},
-            "orientation": {"x": q[0], "y": q[1], "z": q[2], "w": q[3]},
-            "angular_velocity": {"x": w[0], "y": w[1], "z": w[2]},
-            "linear_acceleration": {"x": f[0], "y": f[1], "z": f[2]},
-        }
-        records.append((ns, 1, IMU_TOPIC, msg))
+    records = sensor_records(sp, imu)
     # Truth at 100 Hz (every other 200 Hz record).
     t_lift = rec.liftoff_time_s
     step = max(1, round(0.01 / float(res.t_s[1] - res.t_s[0])))
@@ -595,8 +567,7 @@ def _write_bag(path: Path, res: Any, sp: Any, imu: Any, rec: DriveRecord) -> Non
             inner = max(inner, 1.0)  # a dip shorter than the plant's 50 ms hold is no liftoff
         ns = START_TIME_NS + round(t * 1e9)
         v = float(res.speed_mps[i])
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "base_link"},
+        fields = {
             "speed": v,
             "yaw_rate": float(res.yaw_rate_rps[i]),
             "curvature": k,
@@ -607,16 +578,9 @@ def _write_bag(path: Path, res: Any, sp: Any, imu: Any, rec: DriveRecord) -> Non
             "lifted": bool(lifted),
             "steady_roll": 0.0,
         }
-        records.append((ns, 2, TRUTH_TOPIC, msg))
-    records.sort(key=lambda r: (r[0], r[1]))
-    path.parent.mkdir(parents=True, exist_ok=True)
+        records.append(truth_record(ns, fields))
     tmp = path.with_suffix(".tmp")
-    with BagWriter(tmp, msg_dirs=_MSG_DIRS, custom_data=custom, file_name=path.name) as bag:
-        bag.add_topic(SPEED_TOPIC, "geometry_msgs/msg/TwistStamped", qos="sensor")
-        bag.add_topic(IMU_TOPIC, "sensor_msgs/msg/Imu", qos="sensor")
-        bag.add_topic(TRUTH_TOPIC, "liftoff_msgs/msg/DriveTruth", qos="reliable")
-        for ns, _, topic, m in records:
-            bag.write(topic, m, ns)
+    write_drive_bag(tmp, records, custom, path.name)
     os.replace(tmp, path)
 
 

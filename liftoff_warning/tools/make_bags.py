@@ -20,12 +20,15 @@ from pathlib import Path
 from liftoff_model import load_trailer
 from liftoff_model.errors import report
 from liftoff_sim import SCENARIOS, DriveResult, simulate
-from liftoff_warning.bagio import BagWriter
-
-SPEED_TOPIC = "/vehicle/speed"
-IMU_TOPIC = "/trailer/imu"
-TRUTH_TOPIC = "/truth"
-MSG_DIRS = {"liftoff_msgs": str(Path(__file__).resolve().parents[2] / "msg_schemas" / "msg")}
+from liftoff_sim.bagout import (  # noqa: F401 - the bundled bags' topics, re-exported
+    IMU_TOPIC,
+    MSG_DIRS,
+    SPEED_TOPIC,
+    TRUTH_TOPIC,
+    sensor_records,
+    truth_record,
+    write_drive_bag,
+)
 
 
 @dataclass(frozen=True)
@@ -68,10 +71,6 @@ BUNDLED: tuple[BagSpec, ...] = (
 )
 
 
-def _stamp(ns: int) -> dict[str, int]:
-    return {"sec": int(ns // 1_000_000_000), "nanosec": int(ns % 1_000_000_000)}
-
-
 def write_drive(drive: DriveResult, path: Path, spec: BagSpec) -> int:
     """Write one drive as a rosbag2 MCAP file; returns the number of messages."""
     custom = {
@@ -83,33 +82,11 @@ def write_drive(drive: DriveResult, path: Path, spec: BagSpec) -> int:
         "peak_lateral_accel_ratio": repr(drive.peak_lateral_accel_ratio),
         "generator": "liftoff-make-bags (liftoff_sim.drive)",
     }
-    records: list[tuple[int, int, str, dict]] = []
-    sp = drive.speed
-    for i in range(sp.stamp_ns.size):
-        ns = int(sp.stamp_ns[i])
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "base_link"},
-            "twist": {"linear": {"x": float(sp.linear_x_mps[i])}},
-        }
-        records.append((ns, 0, SPEED_TOPIC, msg))
-    imu = drive.imu
-    for i in range(imu.stamp_ns.size):
-        ns = int(imu.stamp_ns[i])
-        q = imu.orientation_xyzw[i]
-        w = imu.angular_velocity_rps[i]
-        f = imu.linear_acceleration_mps2[i]
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "trailer_imu"},
-            "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])},
-            "angular_velocity": {"x": float(w[0]), "y": float(w[1]), "z": float(w[2])},
-            "linear_acceleration": {"x": float(f[0]), "y": float(f[1]), "z": float(f[2])},
-        }
-        records.append((ns, 1, IMU_TOPIC, msg))
+    records = sensor_records(drive.speed, drive.imu)
     tr = drive.truth
     for i in range(tr.stamp_ns.size):
         ns = int(tr.stamp_ns[i])
-        msg = {
-            "header": {"stamp": _stamp(ns), "frame_id": "base_link"},
+        fields = {
             "speed": float(tr.speed_mps[i]),
             "yaw_rate": float(tr.yaw_rate_rps[i]),
             "curvature": float(tr.curvature_per_m[i]),
@@ -120,16 +97,8 @@ def write_drive(drive: DriveResult, path: Path, spec: BagSpec) -> int:
             "lifted": bool(tr.lifted[i]),
             "steady_roll": float(tr.steady_roll_rad[i]),
         }
-        records.append((ns, 2, TRUTH_TOPIC, msg))
-    records.sort(key=lambda r: (r[0], r[1]))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with BagWriter(path, msg_dirs=MSG_DIRS, custom_data=custom, file_name=path.name) as bag:
-        bag.add_topic(SPEED_TOPIC, "geometry_msgs/msg/TwistStamped", qos="sensor")
-        bag.add_topic(IMU_TOPIC, "sensor_msgs/msg/Imu", qos="sensor")
-        bag.add_topic(TRUTH_TOPIC, "liftoff_msgs/msg/DriveTruth", qos="reliable")
-        for ns, _, topic, msg in records:
-            bag.write(topic, msg, ns)
-    return len(records)
+        records.append(truth_record(ns, fields))
+    return write_drive_bag(path, records, custom, path.name)
 
 
 def simulate_spec(spec: BagSpec) -> DriveResult:
