@@ -13,6 +13,7 @@ import math
 import signal
 import subprocess
 import sys
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -383,9 +384,14 @@ def test_shared_imu_zero_stamps_and_clean_shutdown_on_signals() -> None:
         # never a stale OK: the node answers each with an invalid margin, UNAVAILABLE.
         v, w, roll = steady_turn(0.5, 1)
         for h in (ha, hb):
+            last = [-math.inf]
 
-            def refused(h: Harness = h) -> bool:
-                h.publish_unstamped(v, w, roll)
+            def refused(h: Harness = h, last: list[float] = last) -> bool:
+                # at most 50 Hz: a tight publishing loop floods the node's executor and
+                # starves its heartbeat timer (seen as only "waiting for input" warnings)
+                if time.monotonic() - last[0] >= 0.02:
+                    last[0] = time.monotonic()
+                    h.publish_unstamped(v, w, roll)
                 return len(h.margins) >= 3 and any(
                     x.level == Level.UNAVAILABLE and "zero stamp" in x.reason for x in h.warnings
                 )
