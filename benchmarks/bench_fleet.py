@@ -14,8 +14,9 @@ In one run, on copies (hard links) of the bundled bags in a temporary directory:
   grow with the number of drives (bounded submission window); ``--noop N`` measures the
   same loop with no-op tasks, i.e. what distributed itself grows by.
 
-Each timing is the best of ``--repeat`` runs.  Run: ``python -m benchmarks.bench_fleet
-[--drives 40] [--big 10000] [--repeat 2]``.  Starts no DDS; listens on 127.0.0.1 only.
+Each timing is the best of ``--repeat`` runs, the three kinds interleaved.  Run:
+``python -m benchmarks.bench_fleet [--drives 40] [--big 10000] [--repeat 2]``.  Starts no DDS;
+listens on 127.0.0.1 only.
 """
 
 from __future__ import annotations
@@ -182,20 +183,23 @@ def main() -> int:
         )
         loop_baseline(paths[:3], tables)  # warm-up (imports, caches)
         LOOP_CPU.clear()
-        base = min(loop_baseline(paths, tables) for _ in range(args.repeat))
+        # Interleaved (loop, 1 worker, 2 workers; repeated): on a shared machine the load
+        # drifts over minutes, and each figure is the best of its runs in the same conditions.
+        loops: list[float] = []
+        runs: dict[int, dict] = {}
+        for _ in range(args.repeat):
+            loops.append(loop_baseline(paths, tables))
+            for w in (1, 2):
+                r = fleet_once(tmp / "drives", tmap, tmp / f"out{w}", w)
+                if w not in runs or r["stats"].wall_s < runs[w]["stats"].wall_s:
+                    runs[w] = r
+        base = min(loops)
         print(
             f"  single-process loop of replay_offline: {base:6.2f} s  "
-            f"({len(paths) / base:5.2f} drives/s)"
+            f"({len(paths) / base:5.2f} drives/s; runs {', '.join(f'{x:.2f}' for x in loops)})"
         )
-        runs: dict[int, dict] = {}
         for w in (1, 2):
-            best = None
-            for _ in range(args.repeat):
-                r = fleet_once(tmp / "drives", tmap, tmp / f"out{w}", w)
-                if best is None or r["stats"].wall_s < best["stats"].wall_s:
-                    best = r
-            assert best is not None
-            runs[w] = best
+            best = runs[w]
             st = best["stats"]
             print(
                 f"  liftoff-fleet, {w} worker{'s' if w > 1 else ' '}:         "

@@ -226,6 +226,7 @@ def run_fleet(
     force: bool = False,
     progress: str | None = "auto",
     window: int | None = None,
+    batch: int | None = None,
     rss_every: int = 0,
     report: bool = True,
 ) -> dict[str, Any]:
@@ -263,6 +264,7 @@ def run_fleet(
             plan.opts,
             store,
             window=window,
+            batch=batch,
             progress=bar,
             rss_every=rss_every,
         )

@@ -5,15 +5,20 @@
   workers' small HTTP servers for health checks also listen on 127.0.0.1, on free ports).
 * ``scheduler="tcp://host:8786"``: a :class:`distributed.Client` to that scheduler (its
   workers need this package installed and read access to the drives' paths or URLs).
-* At most ``window`` tasks are in flight (``as_completed`` refilled as results arrive), so
-  the scheduler's and the client's memory do not grow with the number of drives; each
-  result is written to its part file and dropped as soon as it arrives.
+* A task replays a *batch* of up to ``batch`` drives (default: :func:`batch_size`, 1-4, so
+  that every worker still has several tasks ahead of it); fewer tasks mean fewer scheduler
+  round trips per drive.  At most ``window`` tasks are in flight (``as_completed`` refilled
+  as results arrive), so the scheduler's and the client's memory do not grow with the
+  number of drives; each drive's result is written to its part file and dropped as soon as
+  its task returns.  A task that fails as a whole (a lost worker) gives an error row for
+  each drive of its batch.
 * Trailer tables are built once on the client and scattered (one copy per worker).
 * The local cluster's workers run without Dask's statistical profiler (it costs ~10 % of
-  the replay's CPU) and with a 32 MiB glibc trim threshold (distributed's 64 KiB makes
-  every replay chunk page-fault anew); a real cluster's workers keep their own
-  configuration (set ``distributed.worker.profile.enabled: false`` and
-  ``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_`` there for the same).
+  the replay's CPU) and with 32 MiB glibc trim and mmap thresholds (distributed's 64 KiB
+  trim threshold makes every replay chunk page-fault anew); a real cluster's workers keep
+  their own configuration (set ``distributed.worker.profile.enabled: false`` and
+  ``distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_`` /
+  ``MALLOC_MMAP_THRESHOLD_`` there for the same).
 """
 
 from __future__ import annotations
@@ -27,7 +32,7 @@ from typing import Any, TextIO
 
 from liftoff_warning.fleet.adapter import LoadedTrailer
 from liftoff_warning.fleet.store import PartStore
-from liftoff_warning.fleet.tasks import DriveSpec, RunOptions, error_result, run_drive
+from liftoff_warning.fleet.tasks import DriveSpec, RunOptions, error_result, run_batch
 
 
 @dataclass
@@ -80,7 +85,7 @@ class Progress:
             self.stream.flush()
 
 
-#: glibc's trim threshold in the local cluster's workers (see :func:`make_client`).
+#: glibc's trim and mmap thresholds in the local cluster's workers (see :func:`make_client`).
 WORKER_TRIM_BYTES = 32 << 20
 
 
@@ -91,20 +96,25 @@ def make_client(scheduler: str | None, workers: int) -> tuple[Any, Any]:
 
     if scheduler:
         return Client(scheduler, timeout="20s"), None
-    # The workers' statistical profiler samples every thread's stack every 10 ms: ~10 % of
-    # a replay's CPU (benchmarks/bench_fleet.py), and nobody reads it without a dashboard.
-    # distributed starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB (freed memory goes back
-    # to the OS at once); a replay frees and re-allocates its chunk arrays for every chunk,
-    # so each chunk page-faults again: 3x the minor faults, and 30 bundled drives as 30 tasks
-    # on one worker took 8.2-8.7 s against 7.4-7.5 s in one process; with 32 MiB, 7.7 s.
-    # A finished drive's memory above 32 MiB still goes back.  The event-loop health tick
-    # (20 ms) and the system monitor (0.5 s; it feeds a dashboard there is none of) cost an
-    # idle worker 2.6 % of a core; at 200 ms and 2 s, 1.0 % (a blocked loop is still
-    # reported after 3 s).  The nannies hand this config to the worker processes they start.
+    # The workers' statistical profiler samples every thread's stack every 10 ms: ~10 % of a
+    # replay's CPU (benchmarks/bench_fleet.py), and nobody reads it without a dashboard. distributed
+    # starts workers with MALLOC_TRIM_THRESHOLD_=64 KiB (freed memory goes back to the OS at once);
+    # a replay frees and re-allocates its chunk arrays for every chunk, so each chunk page-faults
+    # again: 3x the minor faults, and 30 bundled drives as 30 tasks on one worker took 8.2-8.7 s
+    # against 7.4-7.5 s in one process; with 32 MiB, 7.7 s. A finished drive's memory above 32 MiB
+    # still goes back.  Setting a trim threshold also freezes glibc's mmap threshold at 128 KiB (its
+    # dynamic raise is off once any threshold is set), so every array >= 128 KiB is mmapped and
+    # page-faults anew: the mmap threshold is set to 32 MiB too (replay of the 15 bundled drives,
+    # one process, best of 3: trim only 3.83 s and 13,099 minor faults per pass; both 3.70 s and 0;
+    # neither 3.76 s). The event-loop health tick (20 ms) and the system monitor (0.5 s; it feeds a
+    # dashboard there is none of) cost an idle worker 2.6 % of a core; at 200 ms and 2 s, 1.0 % (a
+    # blocked loop is still reported after 3 s).  The nannies hand this config to the worker
+    # processes they start.
     with dask.config.set(
         {
             "distributed.worker.profile.enabled": False,
             "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": WORKER_TRIM_BYTES,
+            "distributed.nanny.pre-spawn-environ.MALLOC_MMAP_THRESHOLD_": WORKER_TRIM_BYTES,
             "distributed.admin.tick.interval": "200ms",
             "distributed.admin.system-monitor.interval": "2s",
         }
@@ -139,6 +149,15 @@ def _rss() -> int:
         return 0
 
 
+#: Largest number of drives per task (see :func:`batch_size`).
+MAX_BATCH = 4
+
+
+def batch_size(drives: int, workers: int) -> int:
+    """Drives per task: as many as keep >= 8 tasks per worker, between 1 and MAX_BATCH."""
+    return max(1, min(MAX_BATCH, drives // (8 * max(1, workers))))
+
+
 def run_drives(
     client: Any,
     specs: list[DriveSpec],
@@ -147,6 +166,7 @@ def run_drives(
     store: PartStore,
     *,
     window: int | None = None,
+    batch: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     on_result: Callable[[dict[str, Any]], None] | None = None,
     rss_every: int = 0,
@@ -186,52 +206,54 @@ def run_drives(
         for name in needed
     }
     opts_f = client.scatter(opts, broadcast=len(todo) > nworkers, hash=False)
-    pending = iter(todo)
-    by_key: dict[str, DriveSpec] = {}
+    batch = batch or batch_size(len(todo), nworkers)
+    batches = iter([todo[i : i + batch] for i in range(0, len(todo), batch)])
+    by_key: dict[str, list[DriveSpec]] = {}
 
     def submit_next() -> Any | None:
-        spec = next(pending, None)
-        if spec is None:
+        group = next(batches, None)
+        if group is None:
             return None
         fut = client.submit(
-            run_drive,
-            spec,
-            scattered[spec.trailer],
+            run_batch,
+            group,
+            {name: scattered[name] for name in {s.trailer for s in group}},
             opts_f,
-            key=f"drive-{spec.key}",
+            key=f"drives-{group[0].key}-{len(group)}",
             pure=False,
             retries=0,
         )
-        by_key[fut.key] = spec
+        by_key[fut.key] = group
         return fut
 
     first = [f for f in (submit_next() for _ in range(window)) if f is not None]
     ac = as_completed(first)
     for fut in _iter(ac):
-        spec = by_key.pop(fut.key)
+        group = by_key.pop(fut.key)
         try:
-            res = fut.result()
-        except Exception as exc:  # KilledWorker, cancelled, lost connection: an error row
+            results = fut.result()
+        except Exception as exc:  # KilledWorker, cancelled, lost connection: error rows
             msg = f"task failed: {type(exc).__name__}: {exc}"
-            res = error_result(spec, msg, transient=True)
-            stats.lost += 1
+            results = [error_result(spec, msg, transient=True) for spec in group]
+            stats.lost += len(group)
         fut.release()
-        store.save(res)
-        stats.computed += 1
-        stats.rclpy_on_workers |= bool(res.get("rclpy_loaded"))
-        if res["row"].get("error"):
-            stats.errors += 1
-        done += 1
-        if on_result:
-            on_result(res)
-        del res
+        for res in results:
+            store.save(res)
+            stats.computed += 1
+            stats.rclpy_on_workers |= bool(res.get("rclpy_loaded"))
+            if res["row"].get("error"):
+                stats.errors += 1
+            done += 1
+            if on_result:
+                on_result(res)
+            if rss_every and done % rss_every == 0:
+                stats.rss_samples.append((done, _rss()))
+        del results
         nxt = submit_next()
         if nxt is not None:
             ac.add(nxt)
         if progress:
             progress(done, stats.errors)
-        if rss_every and done % rss_every == 0:
-            stats.rss_samples.append((done, _rss()))
     stats.wall_s = time.perf_counter() - t0
     return stats
 

@@ -1,9 +1,9 @@
 """Per-drive work: replay one drive and reduce it to the fleet's row, events and histograms.
 
-:func:`run_drive` is what a Dask worker runs.  It is pure in the sense that matters for a
-cluster: its result depends only on its arguments and the file's bytes, it writes nothing
-(the client writes the part files), and it never raises: every failure becomes a row with
-``error`` set.  No rclpy: the offline replay without an output file does not need ROS.
+:func:`run_drive` is what a Dask worker runs (a few at a time: :func:`run_batch`).  It is pure in
+the sense that matters for a cluster: its result depends only on its arguments and the file's bytes,
+it writes nothing (the client writes the part files), and it never raises: every failure becomes a
+row with ``error`` set.  No rclpy: the offline replay without an output file does not need ROS.
 """
 
 from __future__ import annotations
@@ -176,6 +176,13 @@ def run_drive(spec: DriveSpec, trailer: LoadedTrailer, opts: RunOptions) -> dict
     out["row"]["compute_s"] = time.perf_counter() - t_start
     out["rclpy_loaded"] = "rclpy" in sys.modules
     return out
+
+
+def run_batch(
+    specs: list[DriveSpec], trailers: dict[str, LoadedTrailer], opts: RunOptions
+) -> list[dict[str, Any]]:
+    """:func:`run_drive` for each spec, in order (one Dask task for a few drives)."""
+    return [run_drive(spec, trailers[spec.trailer], opts) for spec in specs]
 
 
 def _fetch(url: str, dest: str) -> None:

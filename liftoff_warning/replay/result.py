@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import array
 import math
+import operator
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -25,6 +26,8 @@ _SERIES_FLOATS = (
     "expected_roll_rad",
     "roll_ratio",
 )
+#: One series row of an evaluation but its heartbeat flag, read in one C call.
+_ROW = operator.attrgetter(*_SERIES_FLOATS, "level", "valid")
 
 
 @dataclass(frozen=True)
@@ -272,7 +275,7 @@ class Accumulator:
         self.ttl = (math.inf, math.nan)
         self.keep = keep_series
         # one interleaved row per evaluation (the floats, then level, valid, heartbeat):
-        # a single ``extend`` per evaluation instead of eleven appends
+        # one ``extend`` of an attrgetter tuple and one ``append`` per evaluation
         self.rows = array.array("d")
         self.changes: list[tuple[float, Evaluation, bool, int]] = []
 
@@ -307,21 +310,9 @@ class Accumulator:
             if ev.time_to_liftoff_s < self.ttl[0]:
                 self.ttl = (ev.time_to_liftoff_s, t)
         if self.keep:
-            self.rows.extend(
-                (
-                    t,
-                    ev.speed_mps,
-                    ev.liftoff_speed_mps,
-                    ev.speed_ratio,
-                    ev.roll_rad,
-                    ev.liftoff_roll_rad,
-                    ev.expected_roll_rad,
-                    ev.roll_ratio,
-                    lvl,
-                    ev.valid,
-                    heartbeat,
-                )
-            )
+            rows = self.rows
+            rows.extend(_ROW(ev))
+            rows.append(heartbeat)
 
     def series(self) -> ReplaySeries | None:
         if not self.keep:

@@ -79,6 +79,8 @@ def test_local_workers_without_the_profiler_and_with_a_large_trim_threshold(clie
 
     trims = client.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
     assert set(trims.values()) == {str(WORKER_TRIM_BYTES)}
+    mmaps = client.run(lambda: __import__("os").environ.get("MALLOC_MMAP_THRESHOLD_"))
+    assert set(mmaps.values()) == {str(WORKER_TRIM_BYTES)}
 
 
 def test_rows_and_errors(first_run, drives: Path) -> None:
@@ -178,6 +180,25 @@ def test_worker_count_does_not_change_results(first_run, drives: Path, tmap: str
         if n == GARBAGE:
             a.pop("error"), b.pop("error")  # the message names the path
         assert a == b, n
+
+
+def test_batches_of_drives_give_the_rows_of_single_drive_tasks(first_run, client, tmp_path):
+    """Three drives per task (the last batch shorter): the same rows and events."""
+    from liftoff_warning.fleet.runner import MAX_BATCH, batch_size
+
+    assert [batch_size(n, 2) for n in (0, 15, 16, 40, 64, 10_000)] == [1, 1, 1, 2, 4, MAX_BATCH]
+    plan, out, _ = first_run
+    out3 = tmp_path / "out3"
+    res = run_fleet(plan, out3, client=client, progress=None, batch=3, window=2)
+    assert res["stats"].computed == len(plan.specs) and res["stats"].lost == 0
+    skip = ("compute_s",)
+    for spec in plan.specs:
+        a = json.loads((out / "parts" / f"{spec.key}.json").read_text())
+        b = json.loads((out3 / "parts" / f"{spec.key}.json").read_text())
+        assert {k: v for k, v in a["row"].items() if k not in skip} == {
+            k: v for k, v in b["row"].items() if k not in skip
+        }, spec.name
+        assert a["events"] == b["events"], spec.name
 
 
 def test_trailer_map_no_match_is_an_error_row(client, drives: Path, tmp_path) -> None:
