@@ -48,6 +48,7 @@ def single_plane_liftoff_g(
     k_roll: float,
     k_lat_side: float = math.inf,
     lash: float = 0.0,
+    crown: float = 0.0,
 ) -> float:
     """Independent single-roll-plane static-roll model at inner-wheel liftoff (a_y / g).
 
@@ -55,7 +56,9 @@ def single_plane_liftoff_g(
     at liftoff the outer tyres carry W, T sin(phi_t) = W / k_t.  The roll centre P is at
     R(phi_t) (0, h_r); the CG at P + R(phi_t + phi_s) (0, h - h_r), shifted outward by the
     lateral tyre deflection W (a/g) / (2 k_y).  Suspension: K_s (phi_s - lash) = moment of
-    gravity and the outward inertial force about P.  Liftoff: moment about the outer contact.
+    gravity and the outward inertial force about P.  Liftoff: moment about the outer contact,
+    which for a round tread of radius ``crown`` sits under the crown's centre: the wheel-plane
+    point ``R(phi_t) (T/2, 0)`` moved outward by ``crown sin(phi_t)``.
     """
     phi_t = math.asin(weight / (k_tyre_side * track)) if math.isfinite(k_tyre_side) else 0.0
     hc = cg_height - roll_centre_height
@@ -69,7 +72,7 @@ def single_plane_liftoff_g(
         cy, cz = rot(phi_t + phi_s, 0.0, hc)
         shift = 0.0 if math.isinf(k_lat_side) else weight * ay / (2.0 * k_lat_side)
         spring = k_roll * (phi_s - lash) - weight * (cy + ay * cz)
-        contact_y = 0.5 * track * math.cos(phi_t)
+        contact_y = 0.5 * track * math.cos(phi_t) + crown * math.sin(phi_t)
         lift = weight * (contact_y - (py + cy + shift)) - weight * ay * (pz + cz)
         return [spring / (weight * track), lift / (weight * track)]
 
@@ -102,6 +105,7 @@ def plane_trailer(
     k_roll: float,
     k_lat: float = math.inf,
     lash: float = 0.0,
+    crown: float = 0.0,
 ) -> Trailer:
     """The 3-D model in its single-plane limit: d = 0, L = 2 km, box CG over the axle."""
     big = 2000.0
@@ -122,6 +126,7 @@ def plane_trailer(
         tyre_vertical_stiffness_npm=k_tyre,
         tyre_lateral_stiffness_npm=k_lat,
         suspension_lash_rad=lash,
+        tyre_crown_radius_m=crown,
     )
 
 
@@ -130,21 +135,23 @@ T_, H_, HR_, W_ = 1.83, 2.0, 0.75, 150e3
 K_T = 2 * (W_ * H_ / 0.063) / T_**2  # R_t = W h / K_t, K_t = k_t T^2 / 2
 K_S = W_ * (H_ - HR_) * (1 + 0.067) / 0.067  # R_s = W (h - h_r) / (K_s - W (h - h_r))
 PLANE_CASES = (
-    ("rigid", math.inf, 1e9, math.inf, 0.0),
-    ("tyres+suspension", K_T, K_S, math.inf, 0.0),
-    ("+1 deg lash", K_T, K_S, math.inf, math.radians(1.0)),
-    ("+lateral tyre 1 MN/m", K_T, K_S, 1.0e6, 0.0),
+    ("rigid", math.inf, 1e9, math.inf, 0.0, 0.0),
+    ("tyres+suspension", K_T, K_S, math.inf, 0.0, 0.0),
+    ("+1 deg lash", K_T, K_S, math.inf, math.radians(1.0), 0.0),
+    ("+lateral tyre 1 MN/m", K_T, K_S, 1.0e6, 0.0, 0.0),
+    ("+round tread r_c 0.5 m", K_T, K_S, math.inf, 0.0, 0.5),
+    ("rigid + r_c 0.5 m", math.inf, 1e9, math.inf, 0.0, 0.5),
 )
 
 
 def plane_comparison() -> list[dict[str, Any]]:
     """3-D model vs the single-plane models on :data:`PLANE_CASES`."""
     rows = []
-    for label, k_t, k_s, k_y, lash in PLANE_CASES:
-        tr = plane_trailer(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+    for label, k_t, k_s, k_y, lash, crown in PLANE_CASES:
+        tr = plane_trailer(T_, H_, HR_, W_, k_t, k_s, k_y, lash, crown)
         ext = solve_liftoff_extended(tr, curvature_per_m=np.array([0.0]))
         a3d = float(ext.lateral_accel_mps2[0]) / G
-        plane = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+        plane = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash, crown)
         r_t = 0.0 if math.isinf(k_t) else W_ * H_ / (0.5 * k_t * T_**2)
         r_s = W_ * (H_ - HR_) / (k_s - W_ * (H_ - HR_))
         lin = textbook_linear_g(T_, H_, HR_, r_t, r_s, W_, k_y, lash)

@@ -144,6 +144,7 @@ _ATTRS: dict[str, tuple[str, tuple[tuple[int, ...], ...]]] = {
     # beyond the rigid idealisation (liftoff_model.compliance, liftoff_model.liquid)
     "k_t": ("tyre_vertical_stiffness_npm", ()),
     "k_y": ("tyre_lateral_stiffness_npm", ()),
+    "r_c": ("tyre_crown_radius_m", ()),
     "phi_lash": ("suspension_lash_rad", ()),
     "phi_fw": ("fifth_wheel_lash_rad", ()),
     "x_T": ("long_pos_m", ()),
@@ -388,6 +389,20 @@ EXTENSION_FIELDS: tuple[FieldSpec, ...] = (
         typical_note="tandem, 4 tyres per side x ~0.5 MN/m",
     ),
     _f(
+        "tyre_crown_radius",
+        "r_c",
+        "m",
+        0.0,
+        3.0,
+        "effective crown radius of the tyres of one side: their centre of pressure moves "
+        "outward by r_c sin(phi_t) as the tyres roll (absent = 0, a contact that stays in the "
+        "wheel plane: the conservative choice; the wheel radius for a round wheel; no effect "
+        "on rigid tyres)",
+        typical="1.0 m",
+        typical_note="duals s = 0.35 m apart at a 25 mm static deflection, linear foundation: "
+        "s^2 / (4 delta) = 1.2 m; one tyre of tread width w: w^2 / (12 delta) ~ 0.3 m",
+    ),
+    _f(
         "suspension_lash",
         "phi_lash",
         "rad",
@@ -431,7 +446,13 @@ _OPTIONAL_DEFAULTS = {
     "t": 0.0,
 }
 _CARGO_DEFAULTS = {"f": 0.0}
-_EXTENSION_DEFAULTS = {"k_t": math.inf, "k_y": math.inf, "phi_lash": 0.0, "phi_fw": 0.0}
+_EXTENSION_DEFAULTS = {
+    "k_t": math.inf,
+    "k_y": math.inf,
+    "r_c": 0.0,
+    "phi_lash": 0.0,
+    "phi_fw": 0.0,
+}
 _TANK_DEFAULTS = {"y_T": 0.0, "n_T": 1.0}
 
 

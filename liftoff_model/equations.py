@@ -296,12 +296,13 @@ def moment_balances(
     ``w2 = omega**2`` and ``lateral = omega**2 sqrt(R**2 - (L/2)**2)`` (eq. (3.29)) enter
     linearly.  The thesis's model is the call without keywords.  The options (all exactly
     zero terms when absent): ``tyre_roll`` rolls the whole trailer about the axis from A to
-    the ground under the axle centre, ``shift`` yaws it about A by ``asin(-shift / L)``,
-    ``road`` tilts the vertical (gravity ``-g z``, yaw axis ``z``), ``lash_rad`` is the free
-    roll before the spring engages; ``liquid`` adds the free-surface loads of the trailer's
-    tanks (the thesis's model has none).  Body point ``r0`` of the box is at
-    ``R_yaw R_tyre R_susp r0``, of the undercarriage at ``R_yaw R_tyre r0`` (every axis
-    passes through A).  Complex-step safe.
+    the ground under the axle centre (its contact points move outward by ``r_c sin(tyre_roll)``
+    with the trailer's tyre crown radius ``r_c``), ``shift`` yaws it about A by
+    ``asin(-shift / L)``, ``road`` tilts the vertical (gravity ``-g z``, yaw axis ``z``),
+    ``lash_rad`` is the free roll before the spring engages; ``liquid`` adds the
+    free-surface loads of the trailer's tanks (the thesis's model has none).  Body point
+    ``r0`` of the box is at ``R_yaw R_tyre R_susp r0``, of the undercarriage at
+    ``R_yaw R_tyre r0`` (every axis passes through A).  Complex-step safe.
     """
     tr = trailer
     L = tr.kingpin_to_roll_centre_m
@@ -440,7 +441,13 @@ def moment_balances(
     b_in: Vec = (-L, side * 0.5 * T, ground)
     if tyre_roll is not None:
         b_out, b_in = _mv(m_tyre, b_out), _mv(m_tyre, b_in)
-        b_out, b_in = (b_out[0], b_out[1], ground), (b_in[0], b_in[1], ground)
+        # a round tread's contact stays under its crown's centre: r_c sin(phi_t) outward
+        dy = (
+            0.0
+            if tr.tyre_crown_radius_m == 0.0
+            else -side * tr.tyre_crown_radius_m * np.sin(tyre_roll)
+        )
+        b_out, b_in = (b_out[0], _add(b_out[1], dy), ground), (b_in[0], _add(b_in[1], dy), ground)
     total = tuple(_add(box_vec[i], gyro_q[i], under_term[i]) for i in range(3))
     return Moments(
         roll=roll,

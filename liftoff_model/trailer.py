@@ -93,6 +93,11 @@ class Trailer:
     tyre_lateral_stiffness_npm
         Lateral stiffness of the rear axle group's tyres on one side at the static load,
         ``k_y`` (N/m); ``inf`` = rigid.
+    tyre_crown_radius_m
+        Radius of the rear tyres' cross-section at the tread, ``r_c`` (m): as the tyres roll
+        by ``phi_t`` the contact points move outward by ``r_c sin(phi_t)`` (the contact stays
+        under the crown's centre); 0 = a flat (thin-disc) contact that stays in the wheel
+        plane, the wheel radius for a round (spherical) wheel.  No effect on rigid tyres.
     suspension_lash_rad
         Free roll of the cargo box about the A-P axis before the roll spring engages (rad).
     fifth_wheel_lash_rad
@@ -120,6 +125,7 @@ class Trailer:
     name: str = "custom"
     tyre_vertical_stiffness_npm: float = math.inf
     tyre_lateral_stiffness_npm: float = math.inf
+    tyre_crown_radius_m: float = 0.0
     suspension_lash_rad: float = 0.0
     fifth_wheel_lash_rad: float = 0.0
     tanks: tuple[Tank, ...] = field(default_factory=tuple)

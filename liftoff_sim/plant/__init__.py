@@ -24,7 +24,7 @@ References
 from .config import TRUCK_TYRE_STIFFNESS_N_PER_M, TYRES_PER_SIDE, DriveInput, PlantConfig
 from .run import simulate_plant, static_wheel_loads
 from .sensors import plant_sensor_samples
-from .steady import QuasiStaticResult, quasi_static_liftoff_speed
+from .steady import QuasiStaticResult, SettledRoll, quasi_static_liftoff_speed, settled_roll
 from .truth import LIFTOFF_HOLD_S, PlantResult, PlantStatus, first_liftoff
 
 __all__ = [
@@ -36,9 +36,11 @@ __all__ = [
     "PlantResult",
     "PlantStatus",
     "QuasiStaticResult",
+    "SettledRoll",
     "first_liftoff",
     "plant_sensor_samples",
     "quasi_static_liftoff_speed",
+    "settled_roll",
     "simulate_plant",
     "static_wheel_loads",
 ]

@@ -205,6 +205,77 @@ def quasi_static_liftoff_speed(
     )
 
 
+@dataclass(frozen=True)
+class SettledRoll:
+    """The plant held on a circle below liftoff: P's settled state, averaged over a window.
+
+    ``speed_mps`` is P's horizontal speed, ``radius_m`` its distance from the circle's
+    centre, ``lateral_accel_mps2 = speed^2 / radius``; ``roll_rad`` the outward box roll
+    relative to gravity (the IMU's), ``axis_roll_rad`` the outward suspension roll about
+    A-P (the thesis's ``psi``), ``roll_spread_rad`` the box roll's max - min over the window
+    (small = settled), ``min_inner_load_n`` the inner wheels' least load in it.  ``status``
+    is ``OK``, or ``LIFTOFF``/``DIVERGED`` (then the figures are those of the failed run).
+    """
+
+    radius_request_m: float
+    direction: int
+    speed_mps: float
+    radius_m: float
+    lateral_accel_mps2: float
+    roll_rad: float
+    axis_roll_rad: float
+    roll_spread_rad: float
+    min_inner_load_n: float
+    status: PlantStatus
+
+
+def settled_roll(
+    trailer: Trailer,
+    radius_m: float,
+    direction: str | int,
+    lateral_accel_mps2: float,
+    plant_config: PlantConfig | None = None,
+    *,
+    rise_s: float = 8.0,
+    hold_s: float = 12.0,
+    window_s: float = 4.0,
+) -> SettledRoll:
+    """Hold P's lateral acceleration at ``lateral_accel_mps2`` on the circle of
+    :func:`quasi_static_liftoff_speed` (cosine rise over ``rise_s``, hold ``hold_s``) and
+    average the last ``window_s`` seconds: the plant's counterpart of the steady roll
+    ``psi(v, R)`` of eq. (3.20) [Li2001] (with tyre roll and bank in the extended model).
+    """
+    side = _direction_sign(direction)
+    cfg = PlantConfig() if plant_config is None else plant_config
+    centre = np.array([0.0, side * _a_radius(trailer, radius_m, cfg.bank_rad)])
+    a = float(lateral_accel_mps2)
+    run = _run_circle(trailer, radius_m, side, cfg, a, rise_s, hold_s, 1.0, a)
+    w = run.t_s >= run.t_s[-1] - window_s
+    v = np.hypot(run.speed_mps, run.lateral_speed_mps)[w]
+    pxy = run.roll_centre_xyz_m[w, :2] - centre
+    r = np.hypot(pxy[:, 0], pxy[:, 1])
+    roll = side * run.roll_rad[w]
+    inner = run.left_wheel_load_n if side > 0 else run.right_wheel_load_n
+    status = (
+        run.status
+        if run.status != PlantStatus.OK or run.liftoff_time_s is None
+        else (PlantStatus.LIFTOFF)
+    )
+    vm, rm = float(np.mean(v)), float(np.mean(r))
+    return SettledRoll(
+        radius_request_m=radius_m,
+        direction=side,
+        speed_mps=vm,
+        radius_m=rm,
+        lateral_accel_mps2=vm * vm / rm,
+        roll_rad=float(np.mean(roll)),
+        axis_roll_rad=float(np.mean(side * run.axis_roll_rad[w])),
+        roll_spread_rad=float(np.ptp(roll)),
+        min_inner_load_n=float(np.min(inner[w])),
+        status=status,
+    )
+
+
 def _liftoff_point(run: PlantResult, centre: np.ndarray) -> tuple[float, float]:
     """P's horizontal speed and distance from the circle's centre at liftoff (m/s, m)."""
     t = run.liftoff_time_s

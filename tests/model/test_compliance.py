@@ -84,15 +84,22 @@ def test_rigid_limit_residuals_and_steady(preset):
 CASES = PLANE_CASES
 
 
-@pytest.mark.parametrize(("label", "k_t", "k_s", "k_y", "lash"), CASES)
-def test_single_plane_limit(label, k_t, k_s, k_y, lash):
+@pytest.mark.parametrize(("label", "k_t", "k_s", "k_y", "lash", "crown"), CASES)
+def test_single_plane_limit(label, k_t, k_s, k_y, lash, crown):
     """Source: single-plane compliant static roll (notes, Gillespie ch. 9); tol 1 % in a_y."""
-    tr = plane_trailer(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+    tr = plane_trailer(T_, H_, HR_, W_, k_t, k_s, k_y, lash, crown)
     ext = solve_liftoff_extended(tr, curvature_per_m=np.array([0.0]), direction=1)
     assert ext.status[0] == Status.CONVERGED
     a3d = ext.lateral_accel_mps2[0] / G
-    plane = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+    plane = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash, crown)
     assert_allclose(a3d, plane, rtol=0.01)
+    if crown:  # the round tread's outward contact: the textbook form has no such term
+        flat = single_plane_liftoff_g(T_, H_, HR_, W_, k_t, k_s, k_y, lash)
+        if math.isfinite(k_t):
+            assert a3d > flat * 1.002  # the term is there (r_c phi_t / (T/2) ~ 1 % of the lever)
+        else:
+            assert_allclose(a3d, flat, rtol=1e-12)  # rigid tyres do not roll: no effect
+        return
     r_t = 0.0 if math.isinf(k_t) else W_ * H_ / (0.5 * k_t * T_**2)
     r_s = W_ * (H_ - HR_) / (k_s - W_ * (H_ - HR_))
     lin = textbook_linear_g(T_, H_, HR_, r_t, r_s, W_, k_y, lash)

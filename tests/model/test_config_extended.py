@@ -31,8 +31,11 @@ def test_thesis_presets_stay_rigid_and_new_presets_are_not():
 def test_rigid_word_and_units():
     tr = load_trailer("van-loaded-real-tyres", ["k_t=rigid", "tyre_lateral_stiffness=RIGID"])
     assert math.isinf(tr.tyre_vertical_stiffness_npm) and math.isinf(tr.tyre_lateral_stiffness_npm)
-    tr = load_trailer("thesis-loaded", ["k_t=5000 lbf/in", "suspension_lash=0.5 deg"])
+    tr = load_trailer(
+        "thesis-loaded", ["k_t=5000 lbf/in", "suspension_lash=0.5 deg", "tyre_crown_radius=20 in"]
+    )
     assert_allclose(tr.tyre_vertical_stiffness_npm, 5000 * 4.4482216152605 / 0.0254)
+    assert_allclose(tr.tyre_crown_radius_m, 0.508)
     assert_allclose(tr.suspension_lash_rad, math.radians(0.5))
     assert not tr.idealised
 
@@ -43,6 +46,7 @@ def test_rigid_word_and_units():
         ("k_t=10 N/m", "tyre_vertical_stiffness"),
         ("k_y=stiff", "tyre_lateral_stiffness"),
         ("fifth_wheel_lash=20 deg", "fifth_wheel_lash"),
+        ("r_c=4 m", "tyre_crown_radius"),
         ("tank1.fill_ratio=1.5", "fill_ratio"),
         ("tank1.radius=1 kg", "radius"),
         ("tank2.fill_ratio=0.5", "no tank number 2"),
