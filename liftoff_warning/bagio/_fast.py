@@ -20,6 +20,7 @@ provided" (REP 145).
 
 from __future__ import annotations
 
+import functools
 import struct
 from dataclasses import dataclass
 from typing import Any
@@ -87,6 +88,15 @@ FAST_LAYOUTS: dict[str, FastLayout] = {
         struct.Struct(">16xd"),
         24,
     ),
+    # the drive simulator's truth (liftoff_msgs/DriveTruth, msg_schemas/): seven float64
+    # (speed ... inner_wheel_load at +48), bool lifted at +56, float64 steady_roll at +64
+    "liftoff_msgs/msg/DriveTruth": FastLayout(
+        "liftoff_msgs/msg/DriveTruth",
+        ("inner_wheel_load", "lifted"),
+        struct.Struct("<48xd?"),
+        struct.Struct(">48xd?"),
+        72,
+    ),
     # the optional road_bank input (REP 103 road roll from the quaternion's roll)
     "geometry_msgs/msg/QuaternionStamped": FastLayout(
         "geometry_msgs/msg/QuaternionStamped",
@@ -106,6 +116,11 @@ _CANON_TEXT = {
     "geometry_msgs/msg/Twist": "Vector3 linear\nVector3 angular",
     "geometry_msgs/msg/TwistStamped": "std_msgs/Header header\nTwist twist",
     "geometry_msgs/msg/QuaternionStamped": "std_msgs/Header header\nQuaternion quaternion",
+    "liftoff_msgs/msg/DriveTruth": (
+        "std_msgs/Header header\nfloat64 speed\nfloat64 yaw_rate\nfloat64 curvature\n"
+        "float64 lateral_accel\nfloat64 roll\nfloat64 roll_rate\nfloat64 inner_wheel_load\n"
+        "bool lifted\nfloat64 steady_roll"
+    ),
     "geometry_msgs/msg/Wrench": "Vector3 force\nVector3 torque",
     "geometry_msgs/msg/WrenchStamped": "std_msgs/Header header\nWrench wrench",
     "sensor_msgs/msg/Imu": (
@@ -122,8 +137,13 @@ class SchemaMismatch(ValueError):
     """The schema text does not describe the layout the fast reader expects."""
 
 
+@functools.lru_cache(maxsize=64)
 def _parse(text: str, type_name: str) -> dict[str, Any]:
-    """``{pkg/msg/Type: fields}`` of concatenated ros2msg text, parsed by rosbags."""
+    """``{pkg/msg/Type: fields}`` of concatenated ros2msg text, parsed by rosbags.
+
+    Cached by text: a fleet opens thousands of bags with the same few schemas, and a parse
+    costs a few ms (the callers only read the result).
+    """
     from rosbags.typesys import get_types_from_msg
 
     try:

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import os
-import struct
 
-from liftoff_warning.bagio import BagError, iter_decoded, iter_raw
+import numpy as np
 
-from ._common import TRUTH_TYPE
+from liftoff_warning.bagio import BagError, iter_decoded, iter_inputs
 
 
 def truth_liftoff(path: str | os.PathLike[str], topic: str) -> tuple[float | None, int, str]:
     """First truth liftoff: ``lifted`` or ``inner_wheel_load <= 0`` on the DriveTruth topic.
+
+    The fast column reader (``bagio.iter_inputs`` with the DriveTruth layout: a chunk of
+    samples per step, no per-message objects) where the bag's schema text is this project's
+    DriveTruth field for field (``bagio`` checks it, as for every input); otherwise every
+    message is decoded with mcap_ros2 (any truth layout).
 
     Returns
     -------
@@ -19,28 +23,21 @@ def truth_liftoff(path: str | os.PathLike[str], topic: str) -> tuple[float | Non
         Reading stops at the first liftoff; a bag fault ends it with the error text.
     """
     n = 0
+    batches = iter_inputs(path, {"truth": topic})
     try:
-        first = True
-        for m in iter_raw(path, [topic]):
-            fast = _truth_fields(m.data) if m.type_name == TRUTH_TYPE else None
-            if first:
-                # Check the fast layout against a full decode once; otherwise decode all.
-                ref = next(iter_decoded(path, [topic]), None)
-                ok = (
-                    fast is not None
-                    and ref is not None
-                    and fast[2:] == (ref.message.inner_wheel_load, ref.message.lifted)
-                )
-                if not ok:
-                    return _truth_liftoff_decoded(path, topic)
-                first = False
-            n += 1
-            if fast is None:
-                continue  # a corrupt record (the bag error, if any, comes at the end)
-            sec, nsec, load, lifted = fast
-            if lifted or load <= 0.0:
-                t = sec + nsec * 1e-9 if (sec or nsec) else m.log_time_ns * 1e-9
-                return t, n, ""
+        batch = next(batches, None)
+    except BagError:  # not this layout (or a fault before the first chunk): decode all
+        return _truth_liftoff_decoded(path, topic)
+    try:
+        while batch is not None:
+            hit = np.flatnonzero((batch.values[:, 1] != 0.0) | (batch.values[:, 0] <= 0.0))
+            if hit.size:
+                i = int(hit[0])
+                sec, nsec = divmod(int(batch.stamp_ns[i]), 1_000_000_000)
+                t = sec + nsec * 1e-9 if (sec or nsec) else int(batch.log_time_ns[i]) * 1e-9
+                return t, n + i + 1, ""
+            n += len(batch)
+            batch = next(batches, None)
     except BagError as exc:
         return None, n, str(exc)
     return None, n, ""
@@ -62,28 +59,3 @@ def _truth_liftoff_decoded(
     except BagError as exc:
         return None, n, str(exc)
     return None, n, ""
-
-
-_STAMP = struct.Struct("<iI")
-_LEN = struct.Struct("<I")
-_LOAD_LIFTED = struct.Struct("<d?")
-
-
-def _truth_fields(data: bytes) -> tuple[int, int, float, bool] | None:
-    """Stamp, inner-wheel load and ``lifted`` from DriveTruth CDR (little-endian), or None.
-
-    Layout (msg_schemas/msg/DriveTruth.msg): Header (stamp, frame_id), seven float64 (speed,
-    yaw_rate, curvature, lateral_accel, roll, roll_rate, inner_wheel_load), bool lifted, ...
-    Offsets are relative to the CDR payload after the 4-byte encapsulation header.
-    """
-    if len(data) < 16 or data[1] != 1:  # 0x0001 = CDR little-endian
-        return None
-    sec, nsec = _STAMP.unpack_from(data, 4)
-    (slen,) = _LEN.unpack_from(data, 12)
-    pos = 12 + slen  # payload offset of the byte after frame_id (8 + 4 + len)
-    pos = (pos + 7) & ~7  # float64 alignment
-    off = 4 + pos + 6 * 8
-    if off + 9 > len(data):
-        return None
-    load, lifted = _LOAD_LIFTED.unpack_from(data, off)
-    return sec, nsec, load, lifted

@@ -813,3 +813,37 @@ def test_axle_load_topic_rules() -> None:
         resolve_topic_map(infos, given)
     with pytest.raises(ReplayError, match="has type sensor_msgs/msg/Imu, axle_load needs"):
         resolve_topic_map(infos, {"axle_load": "/trailer/imu"}, axle_load=True)
+
+
+def test_truth_fast_reader_equals_the_full_decode(tmp_path, monkeypatch) -> None:
+    """The truth scan's column reader gives what decoding every DriveTruth with mcap_ros2
+    gives (stamp, messages read, error): every bundled bag, a truncated lifting bag, and a
+    bag whose DriveTruth schema differs from this project's (then it decodes every message)."""
+    from liftoff_warning.bagio import _fast
+    from liftoff_warning.replay import truth
+
+    jobs = [
+        (p, next(t.topic for t in list_topics(p) if t.type_name.endswith("DriveTruth")))
+        for p in BAGS
+    ]
+    lifted = 0
+    for path, topic in jobs:
+        got = truth.truth_liftoff(path, topic)
+        assert got == truth._truth_liftoff_decoded(path, topic), path.name
+        lifted += got[0] is not None
+    assert lifted >= 2  # the comparison covers liftoffs, not only their absence
+    src = REPO / "bags" / "ramp-too-fast-loaded-left.mcap"
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(src.read_bytes()[: src.stat().st_size // 3])  # before its liftoff
+    got = truth.truth_liftoff(cut, "/truth")
+    assert got == truth._truth_liftoff_decoded(cut, "/truth")
+    assert got[0] is None and got[1] > 0 and got[2]  # what was read, and where it broke
+    # another DriveTruth layout: the schema check refuses the fast path, every message decodes
+    other = "std_msgs/Header header\nfloat64 inner_wheel_load\nbool lifted"
+    monkeypatch.setitem(_fast._CANON_TEXT, "liftoff_msgs/msg/DriveTruth", other)
+    monkeypatch.setattr(_fast, "_CANON", {})
+    calls = []
+    decoded = truth._truth_liftoff_decoded
+    monkeypatch.setattr(truth, "_truth_liftoff_decoded", lambda *a: calls.append(a) or decoded(*a))
+    path, topic = jobs[0]
+    assert truth.truth_liftoff(path, topic) == decoded(path, topic) and len(calls) == 1
