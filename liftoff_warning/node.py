@@ -87,6 +87,10 @@ from liftoff_warning.service import (
 NODE_NAME = "liftoff_warning_node"
 EXECUTORS = ("events", "single_threaded")
 DEFAULT_EXECUTOR = "events"
+#: Inputs between two checks for a heartbeat the timer missed (see LiftoffWarningNode).
+OVERDUE_CHECK_EVERY = 64
+#: A heartbeat is overdue this many periods after the previous one.
+OVERDUE_PERIODS = 2.0
 MONITOR_FIELDS = tuple(f.name for f in fields(MonitorParams))
 
 #: Outputs: every margin reliably (a consumer may log them), the warning latched.
@@ -323,6 +327,7 @@ class LiftoffWarningNode(Node):
         self.shared_imu = self._topics["yaw_rate"] == self._topics["roll"]
         self._health = InputHealthTracker(self._topics)
         self._decode_errors = 0
+        self._overdue_heartbeats = 0
         # Raw CDR in, raw CDR out: the same field decoding as the offline replay
         # (liftoff_warning.samples) and a fraction of the CPU of rclpy message objects.
         roles = [("speed", TwistStamped, samples.SPEED)]
@@ -349,6 +354,12 @@ class LiftoffWarningNode(Node):
         self._heartbeat_timer = self.create_timer(
             gp("heartbeat_period_s").value, self._on_heartbeat
         )
+        # Under an input flood the executor's queue can hold the timer's events back for
+        # seconds (rclpy's EventsExecutor queues every message event ahead of them): every
+        # OVERDUE_CHECK_EVERY inputs the callback itself runs a heartbeat the timer missed.
+        self._heartbeat_period_s = float(gp("heartbeat_period_s").value)
+        self._last_heartbeat_s = self._now_s()
+        self._inputs_since_check = 0
         self._diag_timer = self.create_timer(gp("diagnostics_period_s").value, self._on_diagnostics)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -465,6 +476,7 @@ class LiftoffWarningNode(Node):
             if p.name == "frame_id":
                 self._frame_id = str(p.value)
             elif p.name == "heartbeat_period_s":
+                self._heartbeat_period_s = float(p.value)
                 self._heartbeat_timer = self._replace_timer(
                     self._heartbeat_timer, p.value, self._on_heartbeat
                 )
@@ -501,6 +513,10 @@ class LiftoffWarningNode(Node):
             pub(outputs.margin_cdr(ev, self._frame_id))
             if ev.level_changed:
                 self._publish_warning(ev)
+            self._inputs_since_check += 1
+            if self._inputs_since_check >= OVERDUE_CHECK_EVERY:
+                self._inputs_since_check = 0
+                self._heartbeat_if_overdue()
             if self._calibrate is not None:
                 est = self._calibrate(
                     ev, samples.axle_load(stamp_ns, values) if role == axle_role else None
@@ -525,8 +541,20 @@ class LiftoffWarningNode(Node):
     def _publish_warning(self, ev: Evaluation) -> None:
         self._warning_pub.publish(outputs.warning_cdr(self._calib.annotate(ev), self._frame_id))
 
+    def _heartbeat_if_overdue(self) -> None:
+        """The heartbeat, if the timer has missed a whole period (a flooded executor)."""
+        if self._now_s() - self._last_heartbeat_s >= OVERDUE_PERIODS * self._heartbeat_period_s:
+            self._overdue_heartbeats += 1
+            self.get_logger().warning(
+                "heartbeat timer overdue (inputs faster than the executor handles them): "
+                f"heartbeat run from the input callback ({self._overdue_heartbeats} so far)",
+                throttle_duration_sec=10.0,
+            )
+            self._on_heartbeat()
+
     def _on_heartbeat(self) -> None:
-        ev = self._check_clock.heartbeat(self._monitor, self._now_s())
+        now = self._last_heartbeat_s = self._now_s()
+        ev = self._check_clock.heartbeat(self._monitor, now)
         if ev.level_changed:
             self._margin_pub.publish(outputs.margin_cdr(ev, self._frame_id))
         self._publish_warning(ev)

@@ -19,7 +19,14 @@ from typing import Any
 
 import pytest
 from liftoff_msgs.msg import LiftoffMargin, LiftoffWarning
-from node_helpers import LATCHED, Harness, NodeProcess, assert_start_up_errors, console_script
+from node_helpers import (
+    LATCHED,
+    Harness,
+    NodeProcess,
+    assert_start_up_errors,
+    console_script,
+    node_env,
+)
 from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -358,6 +365,67 @@ def test_diagnostics(harness: Harness) -> None:
 
 
 # -- processes: shared IMU topic, zero stamps, console script, signals, start-up errors ---------
+FLOODER = """
+import sys, rclpy
+from geometry_msgs.msg import TwistStamped
+from sensor_msgs.msg import Imu
+from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import serialize_message
+rclpy.init()
+node = rclpy.create_node("flooder")
+ns = sys.argv[1]
+twist, imu = TwistStamped(), Imu()
+twist.twist.linear.x = 10.0
+imu.orientation.w = 1.0
+pubs = [  # zero stamps: each message the node takes is refused and answered UNAVAILABLE
+    (node.create_publisher(TwistStamped, ns + "/speed", qos_profile_sensor_data), twist),
+    (node.create_publisher(Imu, ns + "/yaw_rate", qos_profile_sensor_data), imu),
+    (node.create_publisher(Imu, ns + "/roll", qos_profile_sensor_data), imu),
+]
+pubs = [(p, serialize_message(m)) for p, m in pubs]
+while True:
+    for p, raw in pubs:
+        p.publish(raw)
+"""
+
+
+def test_heartbeat_goes_on_under_an_input_flood() -> None:
+    """Two processes publish unstamped speed samples as fast as they can (more than the node
+    handles): each one the node takes is refused (an invalid margin), and the warning's
+    heartbeat still comes, with the zero-stamp reason, although the executor's queue holds
+    the timer's events back: the node runs an overdue heartbeat from its input callback."""
+    proc = NodeProcess(["-r", "__ns:=/lw_flood", "-p", "heartbeat_period_s:=0.5"])
+    h = Harness("/lw_flood", name="harness_flood")
+    flooders: list[subprocess.Popen[bytes]] = []
+    try:
+        assert h.wait_matched(20.0, clock=False), proc.stderr
+        start = len(h.warnings)
+        flooders = [
+            subprocess.Popen(
+                [sys.executable, "-c", FLOODER, "/lw_flood"],
+                env=node_env(),
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+            for _ in range(2)
+        ]
+
+        def heartbeats() -> bool:  # 0.5 s apart: >= 4 in 15 s even when the timer starves
+            got = h.warnings[start:]
+            return len(got) >= 4 and any("zero stamp" in x.reason for x in got)
+
+        assert h.spin_until(heartbeats, 15.0), [(x.level, x.reason) for x in h.warnings]
+        assert all(x.level == Level.UNAVAILABLE for x in h.warnings[start:])
+        assert h.margins and not any(m.valid for m in h.margins)
+        assert proc.proc.poll() is None, proc.stderr
+    finally:
+        for f in flooders:
+            f.kill()
+            f.wait(10.0)
+        h.close()
+        assert proc.stop(signal.SIGTERM) == 0, proc.stderr
+
+
 def test_shared_imu_zero_stamps_and_clean_shutdown_on_signals() -> None:
     script = console_script() is not None
     a = NodeProcess(
