@@ -1,0 +1,249 @@
+"""Issue 11's quality figure: does ``calibration=apply`` recover the timely-warning rate of a
+correctly configured trailer when the configuration is wrong?
+
+Run: ``.venv/bin/python -m benchmarks.calibration_quality [--drives 12] [--axle-load]``
+
+For each load case of :mod:`benchmarks.calibration` (a trailer the configuration,
+``thesis-loaded``, does not know: CG 0.3/0.8 m higher, 60 %/120 % of the box weight, a 0.1 m
+lateral offset), on the MuJoCo plant with realistic tyres:
+
+1. the ~5-minute ordinary mixed drive of :func:`benchmarks.calibration.mixed_drive` through
+   the monitor and a :class:`~liftoff_warning.service.CalibrationService` in ``apply`` mode
+   (as the node runs it; ``--axle-load``: with the axle-load input at 10 Hz) - the table the
+   service has applied at its end is what a restarted node restores from its store;
+2. ``--drives`` clothoid-ramp entries (the population's ``ramp`` family, entry speed 0.98-1.15
+   of the rigid model's liftoff speed of the *true* trailer, so that they lift; left and right
+   turns alternating) that lift off on the plant, each through three monitors with the node's
+   defaults: configured with the true load (rigid tyres: as the quality benchmark
+   configures every algorithm), with ``thesis-loaded`` (mis-configured), and with
+   ``thesis-loaded`` plus the applied calibration.
+
+Printed per case: the timely rate (WARNING lead >= min(2.5 s, available lead - 1.5 s), the
+definitions of ``liftoff_sim.quality``) and the median lead of the three; target: ``apply``
+within 5 points of the correct configuration.  Two processes, ~70 s on this machine.
+
+Measured 2026-12-18 (12 ramps per case, 11-12 of them lifting; timely % correct /
+mis-configured / apply)::
+
+    case          without the axle load           with it (--axle-load)
+    cg+0.3m       75.0 / 66.7 / 83.3              75.0 / 66.7 / 83.3
+    cg+0.8m       66.7 / 75.0 / 91.7              66.7 / 75.0 / 91.7
+    weight60%     63.6 / 72.7 / 72.7 (not applied) 63.6 / 72.7 / 63.6
+    weight120%    83.3 / 91.7 / 91.7              83.3 / 91.7 / 83.3
+    offset+0.1m   81.8 / 90.9 / 90.9 (not applied) 81.8 / 90.9 / 81.8
+
+``apply`` is never below the correct configuration (worst gap +0.0 points): the calibration
+learns the plant's real roll response, tyre compliance included, which the correct rigid
+configuration does not know (its liftoff speed is 1-8 % above the plant's).  The mis-
+configured trailer is not always worse: the monitor's roll channel (measured roll against
+the model's) warns early when the true load rolls more than the configured one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+import liftoff_model as lm
+from benchmarks.calibration import CASES, CONFIGURED, ROLL_BIAS_RAD, LoadCase, mixed_drive
+from liftoff_sim import quality as q
+from liftoff_sim.population import (
+    START_TIME_NS,
+    DriveSpec,
+    _family_params,
+    curvature_onsets,
+    road_and_speed,
+)
+from liftoff_sim.sensors import roll_from_quaternion
+from liftoff_warning.calibration import CalibrationParams
+from liftoff_warning.monitor import Evaluation, LiftoffMonitor
+from liftoff_warning.service import CalibrationMode, CalibrationService
+
+CONFIGS = ("correct", "mis-configured", "apply")
+
+
+def _samples(true: lm.Trailer, drive: Any, seed: int) -> tuple[Any, list[tuple[float, int, int]]]:
+    """Plant run and its speed/IMU samples in stamp order (``(t, kind, index)``)."""
+    from liftoff_sim.plant import PlantConfig, plant_sensor_samples, simulate_plant
+
+    res = simulate_plant(true, drive, PlantConfig.realistic())
+    sp, imu = plant_sensor_samples(res, seed=seed)
+    order = [(t * 1e-9, 0, i) for i, t in enumerate(sp.stamp_ns.tolist())]
+    order += [(t * 1e-9, 1, i) for i, t in enumerate(imu.stamp_ns.tolist())]
+    order.sort()
+    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
+    return (res, sp, imu, roll), order
+
+
+def _feed(mon: LiftoffMonitor, data: Any, order: list[tuple[float, int, int]]) -> Any:
+    _res, sp, imu, roll = data
+    for t, kind, i in order:
+        if kind == 0:
+            yield mon.on_speed(t, float(sp.linear_x_mps[i]))
+        else:
+            yield mon.on_imu(t, float(imu.angular_velocity_rps[i][2]), float(roll[i]))
+
+
+def warm_up(case: LoadCase, axle_load: bool, seed: int = 0) -> tuple[Any, dict[str, Any]]:
+    """The calibration drive in apply mode: (the table applied at its end or None, facts)."""
+    from liftoff_sim.plant import PlantConfig, static_wheel_loads
+
+    base = lm.load_trailer(CONFIGURED)
+    true = case.trailer(base)
+    drive = mixed_drive(true, 10, seed)
+    mon = LiftoffMonitor(lm.build_table(base))
+    svc = CalibrationService(
+        base, CalibrationMode.APPLY, params=CalibrationParams(roll_bias_rad=ROLL_BIAS_RAD)
+    )
+    data, order = _samples(true, drive, seed)
+    n_axle = sum(static_wheel_loads(true, PlantConfig.realistic())) if axle_load else math.nan
+    rng = np.random.default_rng(seed + 17)
+    next_axle = -math.inf
+    applied = None
+    est = None
+    ev: Evaluation
+    for ev in _feed(mon, data, order):
+        if axle_load and ev.stamp_s >= next_axle:
+            next_axle = ev.stamp_s + 0.1
+            e = svc.on_axle_load(ev.stamp_s, n_axle * (1 + 0.03 * rng.standard_normal()))
+            est = e if e is not None else est
+        e = svc.on_evaluation(ev)
+        est = e if e is not None else est
+        table = svc.take_table()
+        if table is not None:
+            applied = table
+            mon.set_table(table)
+    facts = {
+        "drive_s": drive.duration_s,
+        "state": est.state.name if est is not None else "none",
+        "curves": est.curves_used if est is not None else 0,
+    }
+    return applied, facts
+
+
+def ramp_specs(case: LoadCase, n: int, seed: int) -> list[DriveSpec]:
+    """``n`` clothoid-ramp entries above the true trailer's rigid liftoff speed."""
+    true = case.trailer(lm.load_trailer(CONFIGURED))
+    rng = np.random.default_rng(seed)
+    specs = []
+    for i in range(n):
+        hand = "left" if i % 2 == 0 else "right"
+        params = _family_params("ramp", rng, true, hand)
+        v_lift = float(lm.liftoff(true, params["radius_m"], hand).speed_mps)
+        v_arc = min(float(rng.uniform(0.98, 1.15)) * v_lift, 30.0)
+        # the family's entry speed for this arc speed (its braking over the clothoid)
+        entry = math.sqrt(v_arc**2 + 2 * params["brake_mps2"] * 0.8 * params["clothoid_m"])
+        params.update(arc_speed_mps=v_arc, entry_speed_mps=min(entry, 31.0))
+        specs.append(
+            DriveSpec(
+                name=f"{case.name}-ramp-{i}",
+                family="ramp",
+                preset=CONFIGURED,
+                overrides=(),
+                hand=hand,
+                seed=seed + i,
+                params=tuple(sorted(params.items())),
+            )
+        )
+    return specs
+
+
+def run_case(job: tuple[LoadCase, int, bool, int]) -> dict[str, Any]:
+    """Warm-up, then the lifting ramps through the three configurations."""
+    from liftoff_sim.plant import DriveInput
+
+    case, n, axle_load, seed = job
+    t0 = time.perf_counter()
+    base = lm.load_trailer(CONFIGURED)
+    true = case.trailer(base)
+    applied, facts = warm_up(case, axle_load, seed)
+    tables = {
+        "correct": lm.build_table(true),
+        "mis-configured": lm.build_table(base),
+        "apply": applied if applied is not None else lm.build_table(base),
+    }
+    rows = []
+    for spec in ramp_specs(case, n, seed + 1000):
+        road, speed, dur = road_and_speed(spec)
+        data, order = _samples(
+            true, DriveInput(road.curvature, speed, dur, settle_s=1.0), spec.seed
+        )
+        res = data[0]
+        if res.liftoff_time_s is None:
+            continue  # a ramp that did not lift (rare at >= 0.98 of the rigid liftoff speed)
+        t_lift = float(res.liftoff_time_s)
+        avail = q.available_lead_s(t_lift, curvature_onsets(res.t_s, res.curvature_per_m))
+        row: dict[str, Any] = {"name": spec.name, "available_s": avail}
+        for cfg, table in tables.items():
+            ts: list[float] = []
+            lv: list[int] = []
+            for ev in _feed(LiftoffMonitor(table), data, order):
+                if not lv or int(ev.level) != lv[-1]:
+                    ts.append(ev.stamp_s - START_TIME_NS * 1e-9)  # the plant's time
+                    lv.append(int(ev.level))
+            lead = q.lead_s(ts, lv, t_lift)
+            row[cfg] = {"lead": lead, "timely": q.timely(lead, avail)}
+        rows.append(row)
+    return {
+        "case": case.name,
+        "rows": rows,
+        "applied": applied is not None,
+        "wall_s": time.perf_counter() - t0,
+        **facts,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--drives", type=int, default=12, help="ramp entries per load case")
+    ap.add_argument("--axle-load", action="store_true", help="calibrate with the axle load")
+    ap.add_argument("--case", action="append", default=[])
+    ap.add_argument("--processes", type=int, default=2)
+    args = ap.parse_args(argv)
+    cases = [c for c in CASES if not args.case or c.name in args.case]
+    jobs = [(c, args.drives, args.axle_load, 7 + i) for i, c in enumerate(cases)]
+    t0 = time.perf_counter()
+    with multiprocessing.get_context("spawn").Pool(args.processes) as pool:
+        out = pool.map(run_case, jobs, chunksize=1)
+    print(
+        f"calibration=apply on mis-configured trailers (configured {CONFIGURED}; "
+        f"{'with' if args.axle_load else 'without'} the axle-load input); "
+        f"{time.perf_counter() - t0:.0f} s"
+    )
+    print(
+        f"{'case':<13} {'warm-up':>36} {'lifting':>7} "
+        + " ".join(f"{c + ' timely':>22}" for c in CONFIGS)
+        + f" {'apply - correct':>16}"
+    )
+    worst = 0.0
+    for r in out:
+        rows = r["rows"]
+        n = len(rows)
+        rate = {c: q.percent(sum(x[c]["timely"] for x in rows), n) for c in CONFIGS}
+
+        def med(c: str, rows: list[dict[str, Any]] = rows) -> str:
+            leads = [x[c]["lead"] for x in rows if x[c]["lead"] is not None]
+            return f"{statistics.median(leads):4.2f} s" if leads else "  none"
+
+        gap = rate["apply"] - rate["correct"]
+        worst = min(worst, gap)
+        warm = f"{r['drive_s']:.0f} s {r['state'].lower()} {r['curves']} curves" + (
+            "" if r["applied"] else " (not applied)"
+        )
+        print(
+            f"{r['case']:<13} {warm:>36} {n:7d} "
+            + " ".join(f"{rate[c]:6.1f} % (median {med(c)})" for c in CONFIGS)
+            + f" {gap:+13.1f} pt"
+        )
+    print(f"worst apply - correct: {worst:+.1f} points (target >= -5)")
+    return 0 if worst >= -5.0 else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
