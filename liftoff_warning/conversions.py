@@ -138,6 +138,7 @@ def margin_msg_to_evaluation(msg: LiftoffMargin, reason: str = "") -> Evaluation
         expected_roll_rad=msg.expected_roll,
         roll_excess_rad=msg.roll_excess,
         time_to_liftoff_s=msg.time_to_liftoff,
+        road_bank_rad=msg.road_bank,
     )
 
 

@@ -51,8 +51,8 @@ class _MarginLayout:
         self.head = _header(frame)
         off = 8 + len(self.head) + 1  # stamp, frame string, bool valid
         pad = -off % 8
-        # valid (bool), 16 float64, turn_direction (int8), level (uint8)
-        self.packer = struct.Struct(f"<iI{len(self.head)}s?{pad}x16dbB")
+        # valid (bool), 17 float64, turn_direction (int8), level (uint8)
+        self.packer = struct.Struct(f"<iI{len(self.head)}s?{pad}x17dbB")
 
 
 _margin_layouts: dict[str, _MarginLayout] = {}
@@ -86,6 +86,7 @@ def margin_cdr(ev: Evaluation, frame_id: str = "") -> bytes:
         ev.expected_roll_rad,
         ev.roll_excess_rad,
         ev.time_to_liftoff_s,
+        ev.road_bank_rad,
         -1 if td < 0 else (1 if td > 0 else 0),
         int(ev.level),
     )

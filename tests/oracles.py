@@ -18,4 +18,5 @@ MARGIN_FIELDS = {
     "expected_roll": "expected_roll_rad",
     "roll_excess": "roll_excess_rad",
     "time_to_liftoff": "time_to_liftoff_s",
+    "road_bank": "road_bank_rad",
 }

@@ -25,6 +25,7 @@ _SERIES_FLOATS = (
     "liftoff_roll_rad",
     "expected_roll_rad",
     "roll_ratio",
+    "road_bank_rad",
 )
 #: One series row of an evaluation but its heartbeat flag, read in one C call.
 _ROW = operator.attrgetter(*_SERIES_FLOATS, "level", "valid")
@@ -49,6 +50,8 @@ class ReplaySeries:
     liftoff_roll_rad: np.ndarray
     expected_roll_rad: np.ndarray
     roll_ratio: np.ndarray
+    road_bank_rad: np.ndarray
+    """Road roll the roll figures were corrected for (rad, REP 103; 0 with bank_source zero)."""
 
     def __len__(self) -> int:
         return int(self.stamp_s.shape[0])

@@ -359,8 +359,5 @@ def test_evaluation_fields_are_all_mapped() -> None:
         "turn_direction",
         "level_changed",
         "reason_code",  # in LiftoffWarning
-        # not (yet) in LiftoffMargin: adding it changes the interface package, which the
-        # shared venv has built; the bank's state is in reason_code / reason meanwhile
-        "road_bank_rad",
     }
     assert numeric == set(MARGIN_FIELDS.values())

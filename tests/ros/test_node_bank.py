@@ -63,6 +63,10 @@ def test_node_and_offline_replay_agree_with_a_bank_source(tmp_path, monkeypatch,
     ws, gs = by_stamp(off.stamp_s, off.speed_ratio), by_stamp(lo.stamp_s, lo.speed_ratio)
     bad = [t for t in ws if not (ws[t] == gs[t] or (ws[t] != ws[t] and gs[t] != gs[t]))]
     assert not bad, f"{len(bad)} stamps with other speed ratios live"
+    # the road roll the margins were corrected for: LiftoffMargin.road_bank, stamp by stamp
+    wb, gb = by_stamp(off.stamp_s, off.road_bank_rad), by_stamp(lo.stamp_s, lo.road_bank_rad)
+    assert wb == gb
+    assert max(abs(x) for x in wb.values()) > 0.03  # the +6 % bank (3.4 deg) was used
     if source == "topic":
         assert "(road bank)" in node.stderr
 

@@ -48,6 +48,10 @@ float64 expected_roll
 float64 roll_excess
 # Time until liftoff extrapolated from current speed and curvature trends (s); inf when not approaching liftoff.
 float64 time_to_liftoff
+# Road roll the roll figures were corrected for (rad, REP 103: + = right side down): 0 with
+# bank_source zero or on a fallback (reason_code of the warning says which); the turn's
+# superelevation (+ = the road falls toward its centre) is -turn_direction * road_bank.
+float64 road_bank
 # Turn direction, one of the TURN_* constants above.
 int8 turn_direction
 # Warning level, same values as LiftoffWarning.LEVEL_* (0 OK, 1 ADVISORY, 2 WARNING, 3 CRITICAL, 255 UNAVAILABLE). Defaults to 255 (UNAVAILABLE, fail safe).
