@@ -406,6 +406,11 @@ def run_live(
     t0 = drive.t0_ns
     node_name = f"{NODE_NS}/liftoff_warning_node"
 
+    # the level's offset after the float64 block: the message's own field list (so a new
+    # float64 field cannot shift it unnoticed), then turn_direction (int8) and level (uint8)
+    level_at = 8 * sum(t == "double" for t in LiftoffMargin.get_fields_and_field_types().values())
+    level_at += 1
+
     def on_margin(data: bytes) -> None:
         sec = int.from_bytes(data[4:8], "little", signed=True)
         nsec = int.from_bytes(data[8:12], "little")
@@ -413,7 +418,7 @@ def run_live(
         counts["margins"] += 1
         # the level is the message's last field (trailing padding may follow)
         frame_len = int.from_bytes(data[12:16], "little")
-        lv = data[4 + (-(-(13 + frame_len) // 8) * 8) + 129]
+        lv = data[4 + (-(-(13 + frame_len) // 8) * 8) + level_at]
         levels[lv] = levels.get(lv, 0) + 1
         if 0 <= k < drive.n and abs(phase - phase0) <= tol:
             per_tick[k] += 1
