@@ -46,6 +46,7 @@ from liftoff_model.trailer import Trailer
 from liftoff_sim.plant import (
     DriveInput,
     PlantConfig,
+    PlantResult,
     plant_sensor_samples,
     quasi_static_liftoff_speed,
     simulate_plant,
@@ -131,23 +132,41 @@ def mixed_drive(
     return DriveInput(curvature, speed, float(t_of_s[-1]))
 
 
+@dataclass(frozen=True)
+class PlantDrive:
+    """A plant run and its sensor samples as the monitor takes them, in stamp order."""
+
+    result: PlantResult
+    samples: tuple[tuple[float, int, float, float], ...]
+    """``(stamp s, 0 = speed / 1 = IMU, speed or yaw rate, roll)``."""
+
+
+def plant_drive(true: Trailer, drive: DriveInput, seed: int = 0) -> PlantDrive:
+    """Run ``drive`` on the plant (realistic tyres) and order its speed and IMU samples."""
+    res = simulate_plant(true, drive, PlantConfig.realistic())
+    sp, imu = plant_sensor_samples(res, seed=seed)
+    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw)).tolist()
+    out = [
+        (t * 1e-9, 0, v, math.nan)
+        for t, v in zip(sp.stamp_ns.tolist(), sp.linear_x_mps.tolist(), strict=True)
+    ]
+    w = np.asarray(imu.angular_velocity_rps)[:, 2].tolist()
+    out += [(t * 1e-9, 1, wz, r) for t, wz, r in zip(imu.stamp_ns.tolist(), w, roll, strict=True)]
+    out.sort(key=lambda s: (s[0], s[1]))
+    return PlantDrive(res, tuple(out))
+
+
+def feed(monitor: LiftoffMonitor, drive: PlantDrive) -> Iterator[Evaluation]:
+    """``drive``'s samples through ``monitor``, in stamp order."""
+    for t, kind, value, roll in drive.samples:
+        yield monitor.on_speed(t, value) if kind == 0 else monitor.on_imu(t, value, roll)
+
+
 def evaluations(
     true: Trailer, drive: DriveInput, monitor: LiftoffMonitor, seed: int = 0
 ) -> Iterator[Evaluation]:
     """The plant's sensor samples through ``monitor``, in stamp order."""
-    res = simulate_plant(true, drive, PlantConfig.realistic())
-    sp, imu = plant_sensor_samples(res, seed=seed)
-    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
-    ev: list[tuple[float, int, int]] = [
-        (t * 1e-9, 0, i) for i, t in enumerate(sp.stamp_ns.tolist())
-    ]
-    ev += [(t * 1e-9, 1, i) for i, t in enumerate(imu.stamp_ns.tolist())]
-    ev.sort()
-    for t, kind, i in ev:
-        if kind == 0:
-            yield monitor.on_speed(t, float(sp.linear_x_mps[i]))
-        else:
-            yield monitor.on_imu(t, float(imu.angular_velocity_rps[i][2]), float(roll[i]))
+    yield from feed(monitor, plant_drive(true, drive, seed))
 
 
 def run_case(
@@ -156,8 +175,10 @@ def run_case(
     seed: int = 0,
     known_weight: bool = False,
     axle_load: bool = False,
+    mode: CalibrationMode = CalibrationMode.ADVISE,
 ) -> dict[str, object]:
-    """Drive, calibrate (advise), compare with the plant's quasi-static truth at R = 100 m.
+    """Drive and calibrate; ``history`` holds every estimate, ``applied`` the last table the
+    service swapped in (``apply`` mode: into the monitor as well, as the node does) or None.
 
     ``axle_load``: the axle-load input (``CalibrationService.on_axle_load``) at 10 Hz, the
     plant's own static rear wheel loads (both sides, at rest on a level road) with 3 % noise
@@ -169,7 +190,7 @@ def run_case(
     mon = LiftoffMonitor(lm.build_table(base))
     svc = CalibrationService(
         base,
-        CalibrationMode.ADVISE,
+        mode,
         params=CalibrationParams(
             roll_bias_rad=ROLL_BIAS_RAD,
             known_box_weight_n=true.box_weight_n if known_weight else None,
@@ -180,6 +201,7 @@ def run_case(
     n_axle = sum(static_wheel_loads(true, PlantConfig.realistic())) if axle_load else math.nan
     rng = np.random.default_rng(seed + 17)
     next_axle = -math.inf
+    applied = None
     for ev in evaluations(true, drive, mon, seed):
         if t_start is None:
             t_start = ev.stamp_s
@@ -191,7 +213,17 @@ def run_case(
         est = svc.on_evaluation(ev)
         if est is not None:
             history.append((ev.stamp_s - t_start, est))
-    return {"case": case, "true": true, "drive_s": drive.duration_s, "history": history}
+        table = svc.take_table()
+        if table is not None:
+            applied = table
+            mon.set_table(table)
+    return {
+        "case": case,
+        "true": true,
+        "drive_s": drive.duration_s,
+        "history": history,
+        "applied": applied,
+    }
 
 
 #: The plant's IMU orientation bias on roll (SensorSpec default), known from commissioning.

@@ -51,7 +51,8 @@ from typing import Any
 import numpy as np
 
 import liftoff_model as lm
-from benchmarks.calibration import CASES, CONFIGURED, ROLL_BIAS_RAD, LoadCase, mixed_drive
+from benchmarks import calibration as cal
+from benchmarks.calibration import CASES, CONFIGURED, LoadCase
 from liftoff_sim import quality as q
 from liftoff_sim.population import (
     START_TIME_NS,
@@ -60,71 +61,24 @@ from liftoff_sim.population import (
     curvature_onsets,
     road_and_speed,
 )
-from liftoff_sim.sensors import roll_from_quaternion
-from liftoff_warning.calibration import CalibrationParams
-from liftoff_warning.monitor import Evaluation, LiftoffMonitor
-from liftoff_warning.service import CalibrationMode, CalibrationService
+from liftoff_warning.monitor import LiftoffMonitor
+from liftoff_warning.service import CalibrationMode
 
 CONFIGS = ("correct", "mis-configured", "apply")
 
 
-def _samples(true: lm.Trailer, drive: Any, seed: int) -> tuple[Any, list[tuple[float, int, int]]]:
-    """Plant run and its speed/IMU samples in stamp order (``(t, kind, index)``)."""
-    from liftoff_sim.plant import PlantConfig, plant_sensor_samples, simulate_plant
-
-    res = simulate_plant(true, drive, PlantConfig.realistic())
-    sp, imu = plant_sensor_samples(res, seed=seed)
-    order = [(t * 1e-9, 0, i) for i, t in enumerate(sp.stamp_ns.tolist())]
-    order += [(t * 1e-9, 1, i) for i, t in enumerate(imu.stamp_ns.tolist())]
-    order.sort()
-    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
-    return (res, sp, imu, roll), order
-
-
-def _feed(mon: LiftoffMonitor, data: Any, order: list[tuple[float, int, int]]) -> Any:
-    _res, sp, imu, roll = data
-    for t, kind, i in order:
-        if kind == 0:
-            yield mon.on_speed(t, float(sp.linear_x_mps[i]))
-        else:
-            yield mon.on_imu(t, float(imu.angular_velocity_rps[i][2]), float(roll[i]))
-
-
 def warm_up(case: LoadCase, axle_load: bool, seed: int = 0) -> tuple[Any, dict[str, Any]]:
     """The calibration drive in apply mode: (the table applied at its end or None, facts)."""
-    from liftoff_sim.plant import PlantConfig, static_wheel_loads
-
-    base = lm.load_trailer(CONFIGURED)
-    true = case.trailer(base)
-    drive = mixed_drive(true, 10, seed)
-    mon = LiftoffMonitor(lm.build_table(base))
-    svc = CalibrationService(
-        base, CalibrationMode.APPLY, params=CalibrationParams(roll_bias_rad=ROLL_BIAS_RAD)
-    )
-    data, order = _samples(true, drive, seed)
-    n_axle = sum(static_wheel_loads(true, PlantConfig.realistic())) if axle_load else math.nan
-    rng = np.random.default_rng(seed + 17)
-    next_axle = -math.inf
-    applied = None
-    est = None
-    ev: Evaluation
-    for ev in _feed(mon, data, order):
-        if axle_load and ev.stamp_s >= next_axle:
-            next_axle = ev.stamp_s + 0.1
-            e = svc.on_axle_load(ev.stamp_s, n_axle * (1 + 0.03 * rng.standard_normal()))
-            est = e if e is not None else est
-        e = svc.on_evaluation(ev)
-        est = e if e is not None else est
-        table = svc.take_table()
-        if table is not None:
-            applied = table
-            mon.set_table(table)
+    out = cal.run_case(case, 10, seed, axle_load=axle_load, mode=CalibrationMode.APPLY)
+    history = out["history"]
+    assert isinstance(history, list)
+    est = history[-1][1] if history else None
     facts = {
-        "drive_s": drive.duration_s,
+        "drive_s": out["drive_s"],
         "state": est.state.name if est is not None else "none",
         "curves": est.curves_used if est is not None else 0,
     }
-    return applied, facts
+    return out["applied"], facts
 
 
 def ramp_specs(case: LoadCase, n: int, seed: int) -> list[DriveSpec]:
@@ -171,10 +125,10 @@ def run_case(job: tuple[LoadCase, int, bool, int]) -> dict[str, Any]:
     rows = []
     for spec in ramp_specs(case, n, seed + 1000):
         road, speed, dur = road_and_speed(spec)
-        data, order = _samples(
+        drive = cal.plant_drive(
             true, DriveInput(road.curvature, speed, dur, settle_s=1.0), spec.seed
         )
-        res = data[0]
+        res = drive.result
         if res.liftoff_time_s is None:
             continue  # a ramp that did not lift (rare at >= 0.98 of the rigid liftoff speed)
         t_lift = float(res.liftoff_time_s)
@@ -183,7 +137,7 @@ def run_case(job: tuple[LoadCase, int, bool, int]) -> dict[str, Any]:
         for cfg, table in tables.items():
             ts: list[float] = []
             lv: list[int] = []
-            for ev in _feed(LiftoffMonitor(table), data, order):
+            for ev in cal.feed(LiftoffMonitor(table), drive):
                 if not lv or int(ev.level) != lv[-1]:
                     ts.append(ev.stamp_s - START_TIME_NS * 1e-9)  # the plant's time
                     lv.append(int(ev.level))

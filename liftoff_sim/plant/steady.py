@@ -256,11 +256,6 @@ def settled_roll(
     r = np.hypot(pxy[:, 0], pxy[:, 1])
     roll = side * run.roll_rad[w]
     inner = run.left_wheel_load_n if side > 0 else run.right_wheel_load_n
-    status = (
-        run.status
-        if run.status != PlantStatus.OK or run.liftoff_time_s is None
-        else (PlantStatus.LIFTOFF)
-    )
     vm, rm = float(np.mean(v)), float(np.mean(r))
     return SettledRoll(
         radius_request_m=radius_m,
@@ -272,7 +267,7 @@ def settled_roll(
         axis_roll_rad=float(np.mean(side * run.axis_roll_rad[w])),
         roll_spread_rad=float(np.ptp(roll)),
         min_inner_load_n=float(np.min(inner[w])),
-        status=status,
+        status=run.status,  # OK, LIFTOFF or DIVERGED (simulate_plant's own)
     )
 
 
