@@ -45,6 +45,7 @@ from liftoff_sim.population import (
 from liftoff_warning import samples
 from liftoff_warning.monitor import LiftoffMonitor, MonitorParams
 from liftoff_warning.peers import PEERS
+from liftoff_warning.service import banks_for
 
 OURS = "ours"
 #: Swept WARNING thresholds: ours as the WARNING lateral-acceleration ratio (0.64 nominal;
@@ -158,7 +159,11 @@ def evaluate_drive(
     from liftoff_sim.population import _record_from_meta
 
     rec = _record_from_meta(meta)
-    table = build_table(configured_trailer(rec, tyres))
+    trailer = configured_trailer(rec, tyres)
+    table = build_table(trailer)
+    # ours with a bank_source (--param bank_source=estimate) gets the service's banked table
+    banks = banks_for(base.bank_source) if base is not None else None
+    ours_table = table if banks is None else build_table(trailer, banks_rad=banks)
     msgs = read_inputs(rec.bag)
     t_lift = rec.liftoff_time_s
     res: dict[str, Any] = {"name": rec.spec.name, "results": {}}
@@ -166,7 +171,8 @@ def evaluate_drive(
     for alg in algorithms:
         rows = []
         for thr in SWEEPS[alg]:
-            ts, lv = run_levels(make_monitor(alg, thr, table, base), msgs)
+            tab = ours_table if alg == OURS else table
+            ts, lv = run_levels(make_monitor(alg, thr, tab, base), msgs)
             row: dict[str, Any] = {
                 "advisory": q.ever_at_least(lv, q.ADVISORY),
                 "warning": q.ever_at_least(lv, q.WARNING),
@@ -297,9 +303,14 @@ def report(
         echo("ours (nominal) missed: " + (", ".join(m["missed_drives"]) or "none"))
         echo("ours (nominal) false warnings: " + (", ".join(m["false_warnings"]) or "none"))
     echo("")
-    echo("per lifting drive: available lead and WARNING lead per algorithm (nominal), s")
     echo(
-        f"  {'drive':<28} {'trailer':<16} {'avail':>6} " + " ".join(f"{a:>16}" for a in ALGORITHMS)
+        "per lifting drive: road bank (rise/run, % toward the curve centre: superelevation; "
+        "lane changes and straights: cross-slope, + left edge down), available lead and WARNING "
+        "lead per algorithm (nominal), s"
+    )
+    echo(
+        f"  {'drive':<28} {'trailer':<16} {'bank':>5} {'avail':>6} "
+        + " ".join(f"{a:>16}" for a in ALGORITHMS)
     )
     for r in recs:
         if r.label != LIFTING:
@@ -311,7 +322,11 @@ def report(
             ld = evals[r.spec.name]["results"][alg][SWEEPS[alg].index(NOMINAL[alg])]["lead"]
             leads.append("none" if ld is None else f"{ld:.2f}")
         tr = r.spec.preset.removeprefix("thesis-") + ("*" if r.spec.overrides else "")
-        echo(f"  {r.spec.name:<28} {tr:<16} {av:6.2f} " + " ".join(f"{x:>16}" for x in leads))
+        bank = f"{100 * math.tan(r.spec.bank_rad):+.1f}"
+        echo(
+            f"  {r.spec.name:<28} {tr:<16} {bank:>5} {av:6.2f} "
+            + " ".join(f"{x:>16}" for x in leads)
+        )
     if plots:
         _plots(recs, evals, metrics, out_dir)
         echo(f"\nplots: {out_dir / 'lead_cdf.png'}, {out_dir / 'timely_vs_false.png'}")
@@ -385,10 +400,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="configured trailer: thesis idealisation, or + the spec's typical tyres",
     )
     args = ap.parse_args(argv)
-    base_kw: dict[str, Any] = {}
-    for kv in args.param:
-        k, v = kv.split("=", 1)
-        base_kw[k] = float(v)
+    from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
+
+    try:  # parsed and validated as liftoff-replay --param does (words included)
+        parsed = parse_monitor_params(args.param)
+    except ReplayError as exc:
+        print(f"quality: {exc}", file=sys.stderr)
+        return 2
+    base_kw: dict[str, Any] = {
+        n: getattr(parsed, n) for n in (kv.partition("=")[0].strip() for kv in args.param)
+    }
     t0 = time.perf_counter()
     specs = sample_population(args.set, args.n)
 

@@ -18,8 +18,14 @@ the family's parameters, a noise seed) drawn deterministically from a set name a
 
 Trailers: the four presets, random loads (weight, CG height, lateral offset on the loaded
 box's geometry) and hung cargo.  Each drive runs on the plant with compliant tyres
-(:meth:`~liftoff_sim.plant.PlantConfig.realistic`), level road (``bank_rad`` 0: the drive's
-bank parameter; a bank-aware model is built elsewhere), and is labelled:
+(:meth:`~liftoff_sim.plant.PlantConfig.realistic`) on a road with a bank (the plant's
+:class:`~liftoff_sim.plant.road.BankedPathRoad`, ``DriveSpec.bank_rad``, see
+:func:`bank_profile`): the curved families are superelevated -2 % to +8 % (a quarter level),
+the bank following the curvature (full on the tightest arc, run in along the clothoids);
+lane changes and straights have a constant cross-slope of up to 2 % either way (half level).
+The speeds drawn relative to the liftoff speed use the rigid model on that bank, so the bank
+does not change the mix of labels; the algorithms are configured as for a level road (a user
+does not know the bank).  Each drive is labelled:
 
 - ``lifting``: the plant's inner wheels lifted (measured contact loads);
 - ``near-miss``: no liftoff, minimum inner load below 20 % of static;
@@ -63,7 +69,7 @@ NEAR_MISS_FRACTION = 0.20
 #: |curvature| above which a road counts as curving (1/m): the onset for the available lead.
 ONSET_CURVATURE_PER_M = 1.0 / 2000.0
 #: Bump when the population's simulation or bag layout changes (part of the cache key).
-POPULATION_VERSION = "population-1"
+POPULATION_VERSION = "population-2"
 #: Seeds of the two sets (different seeds: nothing of the held-out set is seen in tuning).
 SET_SEEDS = {"dev": 20260101, "heldout": 977_331}
 #: Default sizes.
@@ -89,6 +95,19 @@ PRESET_WEIGHTS: dict[str, float] = {
 
 START_TIME_NS = 1_700_000_000 * 10**9
 
+#: Families on superelevated curves (bank follows the curvature) and on a straight road with
+#: a constant cross-slope (the vehicle's own lane changes do not bank the road).
+SUPERELEVATED = frozenset({"ramp", "spiral", "s-curve", "roundabout", "highway"})
+CROSS_SLOPED = frozenset({"dlc", "obstacle", "straight"})
+#: Superelevation range (rise over run, + toward the curve centre) and share of level curves.
+SUPERELEVATION_RANGE = (-0.02, 0.08)
+LEVEL_CURVE_SHARE = 0.25
+#: Plant step on a banked road (the road plane is re-posed once per step: plant/run.py).
+BANKED_STEP_S = 0.0005
+#: Cross-slope range of straight roads (rise over run, + lowers the left edge), level share.
+CROSS_SLOPE_RANGE = (-0.02, 0.02)
+LEVEL_STRAIGHT_SHARE = 0.5
+
 
 # ======================================================================================
 # Specs
@@ -105,6 +124,9 @@ class DriveSpec:
     seed: int
     params: tuple[tuple[str, float], ...]
     bank_rad: float = 0.0
+    """Road bank (rad): on :data:`SUPERELEVATED` families the superelevation of the tightest
+    arc, + toward the curve centre; on :data:`CROSS_SLOPED` ones the constant cross-slope,
+    + lowering the left edge (:func:`bank_profile`)."""
 
     def param(self, key: str) -> float:
         """One family parameter."""
@@ -165,20 +187,64 @@ def _random_overrides(rng: np.random.Generator) -> tuple[str, ...]:
     )
 
 
-def _liftoff_speed(trailer: Trailer, radius_m: float, hand: str) -> float:
-    tab = _table(trailer)
+def _liftoff_speed(trailer: Trailer, radius_m: float, hand: str, bank_rad: float = 0.0) -> float:
+    """The rigid model's liftoff speed on ``radius_m``; ``bank_rad`` toward the centre."""
+    tab = _table(trailer, bank_rad)
     k = (1.0 if hand == "left" else -1.0) / radius_m
     return float(tab.limits(k)[0])
 
 
-_TABLES: dict[int, Any] = {}
+_TABLES: dict[tuple[int, float], Any] = {}
 
 
-def _table(trailer: Trailer) -> Any:
-    k = id(trailer)
+def _table(trailer: Trailer, bank_rad: float = 0.0) -> Any:
+    k = (id(trailer), bank_rad)
     if k not in _TABLES:
-        _TABLES[k] = build_table(trailer)
+        _TABLES[k] = (
+            build_table(trailer)
+            if bank_rad == 0.0
+            else build_table(trailer, road_bank_rad=bank_rad)
+        )
     return _TABLES[k]
+
+
+def _draw_bank(rng: np.random.Generator, family: str) -> float:
+    """A drive's ``bank_rad`` (see :attr:`DriveSpec.bank_rad`)."""
+    if family in SUPERELEVATED:
+        level, (lo, hi) = LEVEL_CURVE_SHARE, SUPERELEVATION_RANGE
+    else:
+        level, (lo, hi) = LEVEL_STRAIGHT_SHARE, CROSS_SLOPE_RANGE
+    if rng.random() < level:
+        return 0.0
+    return float(math.atan(rng.uniform(lo, hi)))
+
+
+def bank_profile(spec: DriveSpec, road: Road) -> Callable[[np.ndarray], np.ndarray] | None:
+    """The plant's bank along A's distance ``s`` (rad, + lowers the left edge), or ``None``.
+
+    Superelevated families: ``bank_rad * clip(|kappa(s)| / kappa_max, 0, 1)`` toward the
+    curve's centre (sign of ``kappa``), ``kappa_max`` the road's largest curvature, so the
+    tightest arc has the full bank, wider arcs proportionally less, and the bank runs in
+    along the clothoids; cross-sloped families: ``bank_rad`` everywhere.
+    """
+    b = spec.bank_rad
+    if b == 0.0:
+        return None
+    if spec.family in CROSS_SLOPED:
+
+        def cross_slope(s: np.ndarray) -> np.ndarray:
+            return np.full(np.shape(s), b)
+
+        return cross_slope
+    k_max = float(np.max(np.abs(road.curvature(np.linspace(0.0, road.length_m, 20001)))))
+    if k_max <= 0.0:
+        return None
+
+    def superelevation(s: np.ndarray) -> np.ndarray:
+        k = road.curvature(np.asarray(s, float))
+        return b * np.clip(np.abs(k) / k_max, 0.0, 1.0) * np.sign(k)
+
+    return superelevation
 
 
 def _speed_ratio(rng: np.random.Generator) -> float:
@@ -192,12 +258,16 @@ def _speed_ratio(rng: np.random.Generator) -> float:
 
 
 def _family_params(
-    family: str, rng: np.random.Generator, trailer: Trailer, hand: str
+    family: str, rng: np.random.Generator, trailer: Trailer, hand: str, bank_rad: float = 0.0
 ) -> dict[str, float]:
     u = rng.uniform
+
+    def _liftoff(radius_m: float) -> float:
+        return _liftoff_speed(trailer, radius_m, hand, bank_rad)
+
     if family == "ramp":
         radius = float(u(40.0, 150.0))
-        v_arc = min(_speed_ratio(rng) * _liftoff_speed(trailer, radius, hand), 30.0)
+        v_arc = min(_speed_ratio(rng) * _liftoff(radius), 30.0)
         brake = 0.0 if rng.random() < 0.35 else float(u(0.5, 3.5))
         clo = float(u(40.0, 140.0))
         v0 = min(math.sqrt(v_arc**2 + 2 * brake * 0.8 * clo), 31.0)
@@ -212,7 +282,7 @@ def _family_params(
         }
     if family == "spiral":
         r2 = float(u(40.0, 100.0))
-        v = min(_speed_ratio(rng) * _liftoff_speed(trailer, r2, hand), 30.0)
+        v = min(_speed_ratio(rng) * _liftoff(r2), 30.0)
         return {
             "start_radius_m": float(u(300.0, 600.0)),
             "end_radius_m": r2,
@@ -233,7 +303,7 @@ def _family_params(
     if family == "s-curve":
         r1, r2 = float(u(60.0, 250.0)), float(u(60.0, 250.0))
         r_min = min(r1, r2)
-        v = min(_speed_ratio(rng) * 0.95 * _liftoff_speed(trailer, r_min, hand), 30.0)
+        v = min(_speed_ratio(rng) * 0.95 * _liftoff(r_min), 30.0)
         return {
             "radius1_m": r1,
             "radius2_m": r2,
@@ -245,7 +315,7 @@ def _family_params(
         }
     if family == "roundabout":
         radius = float(u(20.0, 35.0))
-        v = min(_speed_ratio(rng) * _liftoff_speed(trailer, radius, hand), 16.0)
+        v = min(_speed_ratio(rng) * _liftoff(radius), 16.0)
         return {
             "radius_m": radius,
             "turn_fraction": float(u(0.4, 0.7)),
@@ -289,7 +359,11 @@ def sample_population(
         )
         hand = "left" if rng.random() < 0.5 else "right"
         trailer = _trailer(preset, overrides)
-        params = _family_params(family, rng, trailer, hand)
+        # The bank from its own stream: the other draws stay those of a level population.
+        bank = _draw_bank(np.random.default_rng([base, i, 1]), family)
+        params = _family_params(
+            family, rng, trailer, hand, bank if family in SUPERELEVATED else 0.0
+        )
         name = f"{set_name}-{i:04d}-{family}"
         out.append(
             DriveSpec(
@@ -300,6 +374,7 @@ def sample_population(
                 hand=hand,
                 seed=int(zlib.crc32(f"{base}|{i}".encode())),
                 params=tuple(sorted(params.items())),
+                bank_rad=bank,
             )
         )
     return out
@@ -504,15 +579,10 @@ def simulate_spec(spec: DriveSpec, bag_path: str | os.PathLike[str]) -> DriveRec
     t0 = time.perf_counter()
     trailer = spec.trailer()
     road, speed, dur = road_and_speed(spec)
-    bank: Callable[[np.ndarray], np.ndarray] | None = None
-    cfg = PlantConfig.realistic()
-    if spec.bank_rad != 0.0:
-        b = spec.bank_rad
-
-        def bank(s: np.ndarray) -> np.ndarray:
-            return np.full(np.shape(s), b)
-
-        cfg = PlantConfig.realistic(timestep_s=0.0005)
+    bank = bank_profile(spec, road)
+    cfg = (
+        PlantConfig.realistic() if bank is None else PlantConfig.realistic(timestep_s=BANKED_STEP_S)
+    )
     drive = DriveInput(road.curvature, speed, dur, settle_s=1.0, bank_rad=bank)
     res = simulate_plant(trailer, drive, cfg)
     sp, imu = plant_sensor_samples(res, SensorSpec(), seed=spec.seed)
@@ -659,13 +729,16 @@ def counts(records: Iterable[DriveRecord]) -> dict[str, int]:
 
 __all__ = [
     "BENIGN",
+    "CROSS_SLOPED",
     "FAMILIES",
     "LIFTING",
     "NEAR_MISS",
     "NEAR_MISS_FRACTION",
     "ONSET_CURVATURE_PER_M",
+    "SUPERELEVATED",
     "DriveRecord",
     "DriveSpec",
+    "bank_profile",
     "code_version",
     "counts",
     "curvature_onsets",

@@ -114,6 +114,12 @@ class MonitorParams:
     compliance_min_accel_ratio: float = 0.3
     max_compliance_derate: float = 0.0
     ttl_persist_s: float = 0.0
+    # The curvature's acceleration in the time-to-liftoff extrapolation (issue 9): a
+    # decreasing-radius spiral's curvature grows faster than linearly (kappa'' > 0), a
+    # clothoid's linearly, a lane change's slower; 0 = linear extrapolation (the monitor
+    # before). 0.5 / 1 s chosen on the development set (README "Warning quality").
+    curvature_accel_weight: float = 0.5
+    curvature_accel_tau_s: float = 1.0
     roll_ratio_min_accel_ratio: float = 0.0
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
@@ -201,6 +207,13 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     "compliance_min_accel_ratio": (0.05, 1.0, "lateral accel ratio needed to learn compliance"),
     "max_compliance_derate": (0.0, 0.6, "largest liftoff-accel reduction for compliance (-)"),
     "ttl_persist_s": (0.0, 5.0, "time a predicted liftoff must persist to raise a level (s)"),
+    "curvature_accel_weight": (
+        0.0,
+        1.0,
+        "share of the curvature's measured acceleration (when > 0) in the time-to-liftoff "
+        "extrapolation (0 = linear)",
+    ),
+    "curvature_accel_tau_s": (0.05, 30.0, "time constant of the curvature's acceleration (s)"),
     "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
     "min_speed_mps": (-10.0, 0.0, "most negative plausible speed (m/s)"),
@@ -399,6 +412,7 @@ class LiftoffMonitor:
         self._in = {n: _Input(n) for n in self.INPUTS}
         self._speed = _Trend()
         self._curv = _Trend()
+        self._curv_rate = _Trend()  # its rate's trend: the curvature's acceleration
         self._roll = _Trend()
         self._ay = _Trend()
         self._compliance = 1.0
@@ -681,6 +695,8 @@ class LiftoffMonitor:
         vmin = p.min_speed_for_curvature_mps
         kappa = w * v / max(v, vmin) ** 2
         self._curv.update(kappa, stamp, p.curvature_filter_tau_s, p.trend_filter_tau_s)
+        if p.curvature_accel_weight > 0.0:
+            self._curv_rate.update(self._curv.rate, stamp, 0.0, p.curvature_accel_tau_s)
 
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> tuple[str, Reason]:
@@ -1129,11 +1145,16 @@ class LiftoffMonitor:
             return 0.0
         if 2 * v * vr * k + v * v * kr <= 0:
             return INF  # not approaching
-        horizon = self.params.ttl_horizon_s
+        p = self.params
+        horizon = p.ttl_horizon_s
         kmax = self.table.max_curvature_per_m
+        # kappa(tau) = k + kr tau + ka tau^2: the curvature's acceleration while it grows
+        ka = 0.0
+        if p.curvature_accel_weight > 0.0 and kr > 0.0:
+            ka = 0.5 * p.curvature_accel_weight * max(side * self._curv_rate.rate, 0.0)
         # Quick bound: even the largest speed and curvature within the horizon stay below.
         v_hi = max(v, v + vr * horizon)
-        k_hi = min(max(k, k + kr * horizon), kmax)
+        k_hi = min(max(k, k + (kr + ka * horizon) * horizon), kmax)
         if v_hi * v_hi * k_hi < 0.9 * a_lift:
             return INF
 
@@ -1141,7 +1162,7 @@ class LiftoffMonitor:
             vv = v + vr * tau
             if vv < 0.0:
                 vv = 0.0
-            kk = k + kr * tau
+            kk = k + (kr + ka * tau) * tau
             kk = 0.0 if kk < 0.0 else (kmax if kk > kmax else kk)
             return vv * vv * kk - a_l
 
@@ -1167,7 +1188,7 @@ class LiftoffMonitor:
                     lo = mid
                 if hi - lo < 1e-3:
                     break
-            kk = min(max(k + kr * hi, 1e-12), kmax)
+            kk = min(max(k + (kr + ka * hi) * hi, 1e-12), kmax)
             tab = self.table
             if isinstance(tab, BankedTable):
                 a_new = tab.accel_limit(kk, side, self._bank_lookup) * scale

@@ -214,6 +214,61 @@ def test_ttl_predicts_a_tightening_turn(table):
     assert ev.level >= Level.WARNING and "liftoff predicted" in ev.reason
 
 
+def _radius_of_liftoff(table, v: float) -> float:
+    """Radius at which ``v`` is the liftoff speed (left turn)."""
+    lo, hi = 20.0, 2000.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if v * v / mid >= table.lookup(1.0 / mid).lateral_accel_mps2:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def _ttl_along(table, weight: float, curvature, until_s: float, v: float = 20.0) -> float:
+    mon = LiftoffMonitor(table, MonitorParams(curvature_accel_weight=weight))
+    t, ev = 0.0, None
+    while t < until_s - 1e-9:
+        t += 0.01
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t, v * curvature(t), 0.0)
+    assert ev is not None
+    return ev.time_to_liftoff_s
+
+
+def test_ttl_of_a_decreasing_radius_spiral_uses_the_curvature_acceleration(table):
+    """R falling linearly in time (kappa'' > 0): the linear extrapolation predicts liftoff
+    late by R / R_lift; the curvature's acceleration brings the prediction closer to the
+    truth, still not earlier than it."""
+    v, big_r, t_lift = 20.0, 500.0, 12.0
+    r_lift = _radius_of_liftoff(table, v)
+    rate = (big_r - r_lift) / t_lift
+
+    def kappa(t: float) -> float:
+        return 1.0 / (big_r - rate * t)
+
+    truth = 3.0
+    linear = _ttl_along(table, 0.0, kappa, t_lift - truth)
+    half = _ttl_along(table, 0.5, kappa, t_lift - truth)
+    assert linear > truth + 3.0  # the bias being corrected
+    assert truth < half < linear - 1.0
+
+
+def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
+    """Curvature linear in time (kappa'' = 0): the acceleration term adds nothing."""
+    v = 20.0
+    k_lift = 1.0 / _radius_of_liftoff(table, v)
+
+    def kappa(t: float) -> float:
+        return k_lift * t / 10.0
+
+    linear = _ttl_along(table, 0.0, kappa, 7.0)
+    half = _ttl_along(table, 0.5, kappa, 7.0)
+    assert_allclose(half, linear, atol=0.05)
+    assert_allclose(linear, 3.0, atol=0.6)
+
+
 def test_roll_well_above_model_raises_level(table):
     radius, frac = 200.0, 0.5
     _, ok = steady(table, radius, frac)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,65 @@ def test_sampling_is_deterministic_and_sets_differ() -> None:
     assert {s.params for s in a}.isdisjoint({s.params for s in c})
     assert len({s.name for s in a}) == 40
     assert {s.hand for s in a} == {"left", "right"}
-    assert all(s.bank_rad == 0.0 for s in a)
+
+
+def test_banks_are_drawn_in_their_ranges_with_level_roads_among_them() -> None:
+    specs = pop.sample_population("dev", 160)
+    rise = {
+        f: np.array([math.tan(s.bank_rad) for s in specs if s.family in f])
+        for f in (pop.SUPERELEVATED, pop.CROSS_SLOPED)
+    }
+    sup, cross = rise[pop.SUPERELEVATED], rise[pop.CROSS_SLOPED]
+    assert np.all((sup >= -0.02) & (sup <= 0.08)) and sup.max() > 0.07 and sup.min() < -0.01
+    assert np.all(np.abs(cross) <= 0.02) and cross.max() > 0.01 and cross.min() < -0.01
+    assert 0.1 < np.mean(sup == 0.0) < 0.4 and 0.3 < np.mean(cross == 0.0) < 0.7
+
+
+def test_superelevation_follows_the_curvature_toward_the_centre() -> None:
+    tr = pop._trailer("thesis-loaded", ())
+    for hand, sign in (("left", 1.0), ("right", -1.0)):
+        spec = pop.DriveSpec(
+            "s",
+            "s-curve",
+            "thesis-loaded",
+            (),
+            hand,
+            1,
+            tuple(
+                sorted(
+                    {
+                        "radius1_m": 80.0,
+                        "radius2_m": 160.0,
+                        "arc1_m": 50.0,
+                        "arc2_m": 50.0,
+                        "clothoid_m": 40.0,
+                        "speed_mps": 15.0,
+                        "approach_s": 3.0,
+                    }.items()
+                )
+            ),
+            bank_rad=0.06,
+        )
+        road, _, _ = pop.road_and_speed(spec)
+        bank = pop.bank_profile(spec, road)
+        assert bank is not None
+        s_arc1 = 45.0 + 40.0 + 25.0
+        s_arc2 = 45.0 + 40.0 + 50.0 + 40.0 + 25.0
+        # + lowers the left edge (plant convention): toward the centre of each arc
+        assert float(bank(np.array([s_arc1]))[0]) == pytest.approx(sign * 0.06)
+        assert float(bank(np.array([s_arc2]))[0]) == pytest.approx(-sign * 0.03)
+        assert float(bank(np.array([10.0]))[0]) == 0.0
+        mid_clothoid = float(bank(np.array([45.0 + 20.0]))[0])
+        assert 0.0 < sign * mid_clothoid < 0.06
+    cross = pop.DriveSpec(
+        "c", "dlc", "thesis-loaded", (), "right", 1, (("speed_mps", 20.0),), bank_rad=-0.015
+    )
+    f = pop.bank_profile(cross, pop.Road((pop.straight(100.0),)))
+    assert f is not None and np.all(f(np.array([0.0, 50.0, 99.0])) == -0.015)
+    level = pop.DriveSpec("l", "ramp", "thesis-loaded", (), "left", 1, (), bank_rad=0.0)
+    assert pop.bank_profile(level, pop.Road((pop.straight(100.0),))) is None
+    # speeds drawn against the rigid liftoff speed on the bank: superelevation raises it
+    assert pop._liftoff_speed(tr, 100.0, "left", 0.06) > pop._liftoff_speed(tr, 100.0, "left")
 
 
 def test_every_family_has_a_finite_road() -> None:
