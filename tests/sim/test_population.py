@@ -154,3 +154,44 @@ def test_short_plant_drives_are_labelled_and_replay(
     assert res.error is None
     if rec.liftoff_time_s is not None:
         assert res.truth_liftoff_s == pytest.approx(rec.liftoff_time_s, abs=0.02)
+
+
+def test_a_cross_sloped_straight_reaches_the_plant_and_the_imu(tmp_path: Path) -> None:
+    """The drive's bank is the plant's road: on a 2 % cross-slope (left edge down) the IMU
+    roll relative to gravity is the slope (REP 103: left side down = negative roll) plus the
+    box leaning further downhill on its springs and tyres."""
+    pytest.importorskip("mujoco")
+    from benchmarks.quality import read_inputs
+    from liftoff_model.table import build_table
+    from liftoff_warning import samples
+    from liftoff_warning.monitor import LiftoffMonitor
+
+    params = {
+        "speed_mps": 20.0,
+        "speed_change_mps": 0.0,
+        "wiggle_per_m": 1e-6,
+        "wiggle_period_m": 300.0,
+        "duration_s": 6.0,
+    }
+    slope = math.atan(0.02)
+    spec = pop.DriveSpec(
+        "test-cross-slope",
+        "straight",
+        "thesis-loaded",
+        (),
+        "left",
+        7,
+        tuple(sorted(params.items())),
+        bank_rad=slope,
+    )
+    [rec] = pop.run_population([spec], tmp_path, processes=1)
+    assert rec.label == pop.BENIGN and rec.spec.bank_rad == slope
+    assert json.loads(Path(rec.bag).with_suffix(".json").read_text())["spec"]["bank_rad"] == slope
+    mon = LiftoffMonitor(build_table(spec.trailer()))
+    rolls = [
+        ev.roll_rad
+        for role, st, v in read_inputs(rec.bag)
+        if (ev := samples.feed(mon, role, st, v)).stamp_s - pop.START_TIME_NS * 1e-9 > 2.0
+    ]
+    roll = float(np.median(rolls))
+    assert -slope - 0.012 < roll < -slope - 0.001
