@@ -45,6 +45,7 @@ from liftoff_sim.population import (
 from liftoff_warning import samples
 from liftoff_warning.monitor import LiftoffMonitor, MonitorParams
 from liftoff_warning.peers import PEERS
+from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
 from liftoff_warning.service import banks_for
 
 OURS = "ours"
@@ -400,8 +401,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="configured trailer: thesis idealisation, or + the spec's typical tyres",
     )
     args = ap.parse_args(argv)
-    from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
-
     try:  # parsed and validated as liftoff-replay --param does (words included)
         parsed = parse_monitor_params(args.param)
     except ReplayError as exc:
