@@ -1,0 +1,184 @@
+"""Issue 11's last question: does the roll response carry the box weight?
+
+Run: ``.venv/bin/python -m benchmarks.roll_identifiability`` (~5 min: four 5-minute plant
+drives and 56 output-error fits)
+
+The steady roll fixes the roll moment (weight x CG height), not the weight; the calibration
+needs the weight to about 10 % for the liftoff speed to be within 5 % (the 60 % box is
++16.6 % with the configured weight).  ``benchmarks/roll_frequency.py`` showed that a one-mode
+fit's frequency differs between a load and its look-alike (the configured weight at the CG
+height with the same steady roll), but no one-mode model predicts that frequency.  Here a
+physical model does: :func:`liftoff_model.roll_modes.linear_roll_model` (box on its hinge,
+trailer on its tyres; steady gain within 0.5 % of the extended model and of the plant).  For
+each weight factor ``f`` on a grid, the CG height, the hinge and tyre dampings (unknown to a
+user: the plant's hinge damping scales with the load) and a roll bias are fitted to the whole
+drive's IMU roll, the input being ``a = v * yaw rate`` from the sensors.
+
+Two data sets per load: the **plant** drive (MuJoCo, realistic tyres, the sensors' noise),
+and a **model** drive: the linear model itself at the true load and the plant's dampings,
+driven by the same input, plus white roll noise of the IMU's 0.002 rad (no model error: the
+best case).  ``chi2`` is the white-noise profile statistic ``N (rms_f^2 - rms_min^2) /
+rms_min^2`` (3.84 = 95 %); ``dv`` the liftoff speed at R = 100 m (rigid model) of the
+profile's trailer against the true one's.
+
+Measured 2026-12-18 (``mixed_drive`` seed 0; f at the profile's minimum, and the f range with
+chi2 < 3.84):
+
+    ===================== ============================ ================================
+    load (true f)         model drive                  plant drive
+    ===================== ============================ ================================
+    60 % (0.6)            0.6, 0.5-0.7 (dv +-5 %)      0.6, 0.5-0.7 (dv +-5 %)
+    60 % look-alike (1)   1.0, 1.0 only                1.2, 1.0-1.4 (dv 0 to +10 %)
+    120 % (1.2)           1.2, 0.85-1.2 (dv -12-0 %)   **0.5** (dv -28 %); 1.2 at chi2 102
+    120 % look-alike (1)  0.85, 0.85-1.0               **0.5** (dv -23 %); 1.0 at chi2 55
+    ===================== ============================ ================================
+
+So the information is there (with an exact model the light box's weight comes out within
+its 5 % in speed, the heavy one within -12 %), but on the plant the linear model's error is
+larger than the weight's share: rms 0.140 deg against 0.114 deg on the model drive at the
+heavy loads (larger roll), and its profile's minimum is at the grid's edge.  With the plant's
+own dampings the model's residual is 0.36 deg on the 120 % drive, so the error is in the
+dynamics, not in the steady map (the extended model's roll/a is constant within 1.5 % up to
+3 m/s^2).  Candidates, not done: the rear tyres' lateral slip (the undercarriage's yaw, held
+here) and the trailer's sideslip in the input ``a = v * yaw rate``.  Until a model closes that
+gap the weight needs a measurement: the axle-load input (``CalibrationService.on_axle_load``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.signal import lsim
+
+import liftoff_model as lm
+from benchmarks.calibration import CASES, CONFIGURED, mixed_drive
+from benchmarks.roll_frequency import look_alike
+from liftoff_model.roll_modes import linear_roll_model
+from liftoff_sim.plant import PlantConfig, plant_sensor_samples, simulate_plant
+from liftoff_sim.plant.build import roll_damping
+from liftoff_sim.sensors import SensorSpec, roll_from_quaternion
+from liftoff_warning.calibration import trailer_with
+
+GRID_S = 0.04
+WEIGHT_FACTORS = (0.5, 0.6, 0.7, 0.85, 1.0, 1.2, 1.4)
+RADIUS_M = 100.0
+
+
+@dataclass(frozen=True)
+class Drive:
+    """A drive on the fit grid: input lateral acceleration and the measured roll."""
+
+    t_s: np.ndarray
+    accel_mps2: np.ndarray
+    roll_rad: np.ndarray
+
+
+@dataclass(frozen=True)
+class ProfilePoint:
+    weight_factor: float
+    cg_height_m: float
+    rms_rad: float
+    liftoff_speed_mps: float
+
+
+def plant_drive(tr: lm.Trailer, cfg: PlantConfig, seed: int = 0) -> Drive:
+    res = simulate_plant(tr, mixed_drive(tr, 10, seed), cfg)
+    sp, imu = plant_sensor_samples(res, seed=seed)
+    t = (imu.stamp_ns - imu.stamp_ns[0]) * 1e-9
+    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
+    speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
+    accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
+    grid = np.arange(0.0, t[-1], GRID_S)
+    return Drive(grid, np.interp(grid, t, accel), np.interp(grid, t, roll))
+
+
+def response(
+    base: lm.Trailer, f: float, h: float, c_hinge: float, c_tyre: float, drive: Drive, k_t: float
+) -> np.ndarray:
+    tr = trailer_with(base, h, 0.0, f * base.box_weight_n)
+    m = linear_roll_model(
+        tr,
+        tyre_stiffness_n_per_m=k_t,
+        tyre_damping_ns_per_m=c_tyre,
+        hinge_damping_nms_per_rad=c_hinge,
+    )
+    _, y, _ = lsim(m.state_space(), drive.accel_mps2, drive.t_s)
+    return np.asarray(y)
+
+
+def profile(base: lm.Trailer, drive: Drive, k_t: float) -> list[ProfilePoint]:
+    """Best fit of (h, hinge damping, tyre damping, bias) at each weight factor."""
+    out = []
+    for f in WEIGHT_FACTORS:
+
+        def residual(p: np.ndarray, f: float = f) -> np.ndarray:
+            h, ch, ct, bias = p
+            y = response(base, f, h, ch * 1e4, ct * 1e4, drive, k_t)
+            return y + bias - drive.roll_rad
+
+        sol = least_squares(
+            residual,
+            [0.5, 10.0, 3.0, 0.0],
+            bounds=([0.0, 0.1, 0.1, -0.05], [3.0, 100.0, 100.0, 0.05]),
+            x_scale=[0.1, 1.0, 1.0, 0.001],
+        )
+        tr = trailer_with(base, sol.x[0], 0.0, f * base.box_weight_n)
+        out.append(
+            ProfilePoint(
+                f,
+                float(sol.x[0]),
+                float(np.sqrt(np.mean(sol.fun**2))),
+                lm.liftoff(tr, RADIUS_M, "left").speed_mps,
+            )
+        )
+    return out
+
+
+def report(label: str, true: lm.Trailer, base: lm.Trailer, prof: list[ProfilePoint], n: int):
+    v_true = lm.liftoff(true, RADIUS_M, "left").speed_mps
+    best = min(p.rms_rad for p in prof)
+    print(f"{label}  (true f {true.box_weight_n / base.box_weight_n:.2f}, N {n})")
+    for p in prof:
+        chi2 = n * (p.rms_rad**2 - best**2) / best**2
+        print(
+            f"    f {p.weight_factor:4.2f}  h {p.cg_height_m:5.2f} m  rms "
+            f"{math.degrees(p.rms_rad):.5f} deg  chi2 {chi2:7.1f}  dv "
+            f"{100 * (p.liftoff_speed_mps / v_true - 1):+6.1f} %",
+            flush=True,
+        )
+
+
+def main() -> int:
+    base = lm.load_trailer(CONFIGURED)
+    cfg = PlantConfig.realistic()
+    k_t = float(cfg.tyre_vertical_stiffness_n_per_m or 0.0)
+    noise = SensorSpec().orientation_noise_rad
+    rng = np.random.default_rng(0)
+    for case in (c for c in CASES if c.weight_factor != 1.0):
+        true = case.trailer(base)
+        for label, tr in ((case.name, true), (f"{case.name} look-alike", look_alike(true, base))):
+            t0 = time.perf_counter()
+            drive = plant_drive(tr, cfg)
+            report(f"plant {label}", tr, base, profile(base, drive, k_t), drive.t_s.size)
+            f = tr.box_weight_n / base.box_weight_n
+            y = response(
+                base,
+                f,
+                tr.cg_height_m,
+                roll_damping(tr, cfg),
+                cfg.tyre_damping_ns_per_m,
+                drive,
+                k_t,
+            )
+            model = Drive(drive.t_s, drive.accel_mps2, y + rng.normal(0.0, noise, y.size))
+            report(f"model {label}", tr, base, profile(base, model, k_t), drive.t_s.size)
+            print(f"    ({time.perf_counter() - t0:.0f} s)", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
