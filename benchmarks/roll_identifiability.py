@@ -1,7 +1,7 @@
 """Issue 11's last question: does the roll response carry the box weight?
 
-Run: ``.venv/bin/python -m benchmarks.roll_identifiability`` (~5 min: four 5-minute plant
-drives and 56 output-error fits)
+Run: ``.venv/bin/python -m benchmarks.roll_identifiability [--input accel|yaw]`` (~5 min:
+four 5-minute plant drives and 56 output-error fits)
 
 The steady roll fixes the roll moment (weight x CG height), not the weight; the calibration
 needs the weight to about 10 % for the liftoff speed to be within 5 % (the 60 % box is
@@ -12,7 +12,11 @@ physical model does: :func:`liftoff_model.roll_modes.linear_roll_model` (box on 
 trailer on its tyres; steady gain within 0.5 % of the extended model and of the plant).  For
 each weight factor ``f`` on a grid, the CG height, the hinge and tyre dampings (unknown to a
 user: the plant's hinge damping scales with the load) and a roll bias are fitted to the whole
-drive's IMU roll, the input being ``a = v * yaw rate`` from the sensors.
+drive's IMU roll.  The input is the box's lateral acceleration, ``--input accel`` (default):
+the IMU's lateral specific force plus gravity's share ``g sin(roll)``; or ``--input yaw``:
+``v * yaw rate``, which misses the trailer's sideslip rate in curve entries (with the
+plant's own dampings the model's residual on the 120 % drive is 0.36 deg from ``yaw``,
+0.13 deg from ``accel``).
 
 Two data sets per load: the **plant** drive (MuJoCo, realistic tyres, the sensors' noise),
 and a **model** drive: the linear model itself at the true load and the plant's dampings,
@@ -21,31 +25,35 @@ best case).  ``chi2`` is the white-noise profile statistic ``N (rms_f^2 - rms_mi
 rms_min^2`` (3.84 = 95 %); ``dv`` the liftoff speed at R = 100 m (rigid model) of the
 profile's trailer against the true one's.
 
-Measured 2026-12-18 (``mixed_drive`` seed 0; f at the profile's minimum, and the f range with
-chi2 < 3.84):
+Measured 2026-12-18 (``mixed_drive`` seed 0; f at the profile's minimum, its dv, and the f
+range with chi2 < 3.84):
 
-    ===================== ============================ ================================
-    load (true f)         model drive                  plant drive
-    ===================== ============================ ================================
-    60 % (0.6)            0.6, 0.5-0.7 (dv +-5 %)      0.6, 0.5-0.7 (dv +-5 %)
-    60 % look-alike (1)   1.0, 1.0 only                1.2, 1.0-1.4 (dv 0 to +10 %)
-    120 % (1.2)           1.2, 0.85-1.2 (dv -12-0 %)   **0.5** (dv -28 %); 1.2 at chi2 102
-    120 % look-alike (1)  0.85, 0.85-1.0               **0.5** (dv -23 %); 1.0 at chi2 55
-    ===================== ============================ ================================
+    ===================== ========================== ========================== ===========
+    load (true f)         model drive (accel)        plant drive (accel)        plant (yaw)
+    ===================== ========================== ========================== ===========
+    60 % (0.6)            0.7 (+4.9 %), 0.6-0.7      0.7 (+4.9 %), 0.5-0.7      0.6
+    60 % look-alike (1)   1.0 (0 %), 1.0             1.2 (+5.2 %), 1.2          1.2
+    120 % (1.2)           1.2 (0 %), 0.85-1.2        1.0 (-6.4 %), 1.0          0.5
+    120 % look-alike (1)  1.0 (0 %), 0.85-1.0        1.0 (+0.1 %), 1.0          0.5
+    ===================== ========================== ========================== ===========
 
-So the information is there (with an exact model the light box's weight comes out within
-its 5 % in speed, the heavy one within -12 %), but on the plant the linear model's error is
-larger than the weight's share: rms 0.140 deg against 0.114 deg on the model drive at the
-heavy loads (larger roll), and its profile's minimum is at the grid's edge.  With the plant's
-own dampings the model's residual is 0.36 deg on the 120 % drive, so the error is in the
-dynamics, not in the steady map (the extended model's roll/a is constant within 1.5 % up to
-3 m/s^2).  Candidates, not done: the rear tyres' lateral slip (the undercarriage's yaw, held
-here) and the trailer's sideslip in the input ``a = v * yaw rate``.  Until a model closes that
-gap the weight needs a measurement: the axle-load input (``CalibrationService.on_axle_load``).
+So the information is there: on the model's own drives the weight comes out within the 5 %
+in speed.  On the plant, with the ``accel`` input, the light box comes to +4.9 % (the
+configured weight gives +16.6 %), but the 120 % box to -6.4 % (configured: -6.0 %) and a
+correctly weighted box with a higher CG (the 60 % look-alike) to +5.2 % (configured: 0):
+the fitted weight is biased by up to 20 % by what the linear model leaves out (the residual
+at the true load is 0.118 deg against 0.114 on the model drive; the white-noise chi2 says
+the plant's true weight is excluded).  Tried and worse: moving the box's roll-induced
+lateral acceleration at the IMU out of the input (``a_frame = a_imu - l . q''``) drives every
+fit to f >= 1.2.  Not adopted in the calibration: a 20 % weight bias is what the configured
+weight already gives for the worst case.  Left for a model with the tyres' lateral slip and
+the large-roll nonlinearity; until then the weight needs a measurement (the axle-load input,
+``CalibrationService.on_axle_load``).
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 from dataclasses import dataclass
@@ -85,13 +93,16 @@ class ProfilePoint:
     liftoff_speed_mps: float
 
 
-def plant_drive(tr: lm.Trailer, cfg: PlantConfig, seed: int = 0) -> Drive:
+def plant_drive(tr: lm.Trailer, cfg: PlantConfig, source: str, seed: int = 0) -> Drive:
     res = simulate_plant(tr, mixed_drive(tr, 10, seed), cfg)
     sp, imu = plant_sensor_samples(res, seed=seed)
     t = (imu.stamp_ns - imu.stamp_ns[0]) * 1e-9
     roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
-    speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
-    accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
+    if source == "yaw":
+        speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
+        accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
+    else:  # the box's lateral acceleration: specific force plus gravity's share (REP 103)
+        accel = np.asarray(imu.linear_acceleration_mps2)[:, 1] - tr.gravity_mps2 * np.sin(roll)
     grid = np.arange(0.0, t[-1], GRID_S)
     return Drive(grid, np.interp(grid, t, accel), np.interp(grid, t, roll))
 
@@ -152,7 +163,10 @@ def report(label: str, true: lm.Trailer, base: lm.Trailer, prof: list[ProfilePoi
         )
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="roll_identifiability", description=__doc__.split("\n")[0])
+    ap.add_argument("--input", choices=("accel", "yaw"), default="accel")
+    args = ap.parse_args(argv)
     base = lm.load_trailer(CONFIGURED)
     cfg = PlantConfig.realistic()
     k_t = float(cfg.tyre_vertical_stiffness_n_per_m or 0.0)
@@ -162,7 +176,7 @@ def main() -> int:
         true = case.trailer(base)
         for label, tr in ((case.name, true), (f"{case.name} look-alike", look_alike(true, base))):
             t0 = time.perf_counter()
-            drive = plant_drive(tr, cfg)
+            drive = plant_drive(tr, cfg, args.input)
             report(f"plant {label}", tr, base, profile(base, drive, k_t), drive.t_s.size)
             f = tr.box_weight_n / base.box_weight_n
             y = response(
