@@ -67,11 +67,9 @@ RATIO_RANGE = (0.97, 1.15)
 
 def _bank_for(spec: DriveSpec, scale: float) -> float | None:
     """The twin's bank: the same bank at each curvature (``bank * R / R_twin``), in range."""
-    slope = math.tan(spec.bank_rad) * scale
-    if spec.bank_rad == 0.0:
-        return 0.0
+    bank = spec.bank_rad * scale  # the profile is bank * |kappa| / kappa_max (rad)
     lo, hi = SUPERELEVATION_RANGE
-    return math.atan(slope) if lo <= slope <= hi else None
+    return bank if bank == 0.0 or lo <= math.tan(bank) <= hi else None
 
 
 def _ratio(spec: DriveSpec, v: float, radius_m: float, bank_rad: float) -> float:
