@@ -46,9 +46,20 @@ at the true load is 0.118 deg against 0.114 on the model drive; the white-noise 
 the plant's true weight is excluded).  Tried and worse: moving the box's roll-induced
 lateral acceleration at the IMU out of the input (``a_frame = a_imu - l . q''``) drives every
 fit to f >= 1.2.  Not adopted in the calibration: a 20 % weight bias is what the configured
-weight already gives for the worst case.  Left for a model with the tyres' lateral slip and
-the large-roll nonlinearity; until then the weight needs a measurement (the axle-load input,
-``CalibrationService.on_axle_load``).
+weight already gives for the worst case.  Until a better model, the weight needs a
+measurement (the axle-load input, ``CalibrationService.on_axle_load``).
+
+The leading suspect, estimated, not yet modelled: the linear model lets the tyre contacts
+slide sideways freely (the undercarriage rolls about the x axis through A, its yaw held), but
+the plant's tyres resist the contacts' lateral velocity by slip (``liftoff_sim/plant/tyre.py``:
+``F = c_alpha N v_lat / v``, ``c_alpha = 8 /rad``).  Rolling about A moves the contacts
+sideways by ``(d + q) alpha`` (1.24 m x alpha), so the plant has a speed-dependent roll
+damping ``c_alpha N_rear (d + q)^2 / v`` (1.3e5 N m s/rad at 20 m/s for the 120 % box, the
+size of the hinge's) and, once the contacts stick, rolls about the line A-ground-under-P with
+a yaw of the whole trailer ``(d + q) / L = 0.1`` rad per rad of roll, which adds ~50 % to the
+box's roll inertia (its yaw inertia about A is 48 times its roll inertia about A, 120 % box).
+That is more than the weight bias above: the next model needs the trailer's yaw with the tyres' slip
+(a speed-varying system: simulate per speed bin).
 """
 
 from __future__ import annotations
