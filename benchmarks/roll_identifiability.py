@@ -49,17 +49,24 @@ fit to f >= 1.2.  Not adopted in the calibration: a 20 % weight bias is what the
 weight already gives for the worst case.  Until a better model, the weight needs a
 measurement (the axle-load input, ``CalibrationService.on_axle_load``).
 
-The leading suspect, estimated, not yet modelled: the linear model lets the tyre contacts
-slide sideways freely (the undercarriage rolls about the x axis through A, its yaw held), but
-the plant's tyres resist the contacts' lateral velocity by slip (``liftoff_sim/plant/tyre.py``:
-``F = c_alpha N v_lat / v``, ``c_alpha = 8 /rad``).  Rolling about A moves the contacts
-sideways by ``(d + q) alpha`` (1.24 m x alpha), so the plant has a speed-dependent roll
-damping ``c_alpha N_rear (d + q)^2 / v`` (1.3e5 N m s/rad at 20 m/s for the 120 % box, the
-size of the hinge's) and, once the contacts stick, rolls about the line A-ground-under-P with
-a yaw of the whole trailer ``(d + q) / L = 0.1`` rad per rad of roll, which adds ~50 % to the
-box's roll inertia (its yaw inertia about A is 48 times its roll inertia about A, 120 % box).
-That is more than the weight bias above: the next model needs the trailer's yaw with the tyres' slip
-(a speed-varying system: simulate per speed bin).
+Tried beyond this file (scratch experiments of 2026-12-18, on the 120 % drive; the numbers
+for the next attempt): (1) the trailer's yaw ``beta`` about A as a fourth coordinate with the
+plant's tyre slip, ``F = C [beta - G . q' / v + L omega / v]``, ``C = c_alpha N_rear``
+(``c_alpha = 8 /rad``, ``liftoff_sim/plant/tyre.py``), ``G = (d + q, 0, 0, -L)`` the contacts'
+lever in ``(alpha, gamma, theta, beta)``: a speed-dependent roll damping ``C (d + q)^2 / v``
+(1.3e5 N m s/rad at 20 m/s, the hinge's size) and, where the contacts stick, a roll about the
+line from A to the ground under P that yaws the trailer by 0.1 rad per rad (its yaw inertia
+about A is 48 times its roll inertia); simulated per 0.25 m/s speed bin, input the tractor
+path's yaw rate and its derivative; (2) on top, the extended model's steady roll as a static
+input nonlinearity.  Fitted to the plant's *noise-free* box roll ((1)+(2), grid as above),
+the best f is 0.5 for the 60 % box, 1.0 for its look-alike, 1.0 for the 120 % box and 0.85
+for its look-alike: 0-17 % low (liftoff speed 0 to -6.4 %, on the safe side), the residual
+0.003-0.011 deg rms, e.g. 0.004 deg at f = 1.0 against 0.014 deg at the true 1.2: the model
+error left is small, but it lies along the weight's direction.  (The tractor's yaw rate is
+not one of the node's inputs; a trailer-only estimator would have less.)  The roll response
+does not give the weight to the 10 % the liftoff speed needs without a model of the trailer
+exact to thousandths of a degree; a real trailer's suspension (leaf springs, friction, bushings) is
+far from that, so the axle-load reading is the way (as trailer EBS units do).
 """
 
 from __future__ import annotations
