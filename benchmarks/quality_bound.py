@@ -150,7 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     recs = run_population(sample_population(args.set), args.cache, args.processes)
     benign = [r for r in recs if r.label == BENIGN]
     bound: list[tuple[DriveRecord, DriveRecord, float, float]] = []
-    tried = 0
+    tried = lifted = 0
     with tempfile.TemporaryDirectory() as tmp:
         for rec in benign:
             found = twin_of(rec.spec)
@@ -161,13 +161,14 @@ def main(argv: list[str] | None = None) -> int:
             twin = simulate_spec(spec, Path(tmp) / "twin.mcap")
             if twin.label != LIFTING or twin.liftoff_time_s is None:
                 continue
+            lifted += 1
             avail = q.available_lead_s(twin.liftoff_time_s, twin.curvature_onsets_s)
             deadline = twin.liftoff_time_s - q.needed_lead_s(avail)
             if deadline <= t_d:
                 bound.append((rec, twin, t_d, deadline))
     print(
         f"{args.set}: {len(benign)} benign drives; {tried} ramps and spirals with a twin in the "
-        "family's ranges, simulated on the plant."
+        f"family's ranges, simulated on the plant; {lifted} of the twins lift off."
     )
     for rec, twin, t_d, deadline in bound:
         p, pt = dict(rec.spec.params), dict(twin.spec.params)
