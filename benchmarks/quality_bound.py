@@ -29,11 +29,14 @@ twin enters at the same speed and brakes at the same rate to its own (lower) arc
 its speed parts from ``j``'s where ``j``'s braking ends; the twin with the highest speed ratio
 in the stratum is taken (it lifts on the clothoid, earliest).
 
-Measured 2026-12-18 (held-out, ~2.5 min): 7 of the 199 benign drives have a twin in the
+Measured 2026-12-18: held-out (~2 min) 7 of the 199 benign drives have a twin in the
 ranges, all 7 twins lift on the plant, and for 3 (2 spirals, 1 ramp: 1.5 %) the twin's
-deadline is before the divergence.  So causality forces at least 1.5 % false warnings on a
-monitor timely on every lifting drive; the 2 % target is not ruled out by this argument, and
-the 104 benign drives the monitor warns today (52.3 %) are not forced by it.
+deadline is before the divergence; dev (~1 min) 5 twins, 4 lift, all 4 forced (3 spirals,
+1 ramp): 4 of 82 benign drives, 4.9 %.  Pooled, 7 of 281 benign drives (2.5 %) are false
+warnings of every causal monitor timely on every lifting drive of the families: the 2 % target
+sits at or below what causality allows on this population (above it on dev, just below on the
+held-out sample), while the 104 benign drives the monitor warns today (52.3 %) are mostly not
+forced by this argument.
 """
 
 from __future__ import annotations
