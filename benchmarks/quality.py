@@ -409,6 +409,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     base_kw: dict[str, Any] = {
         n: getattr(parsed, n) for n in (kv.partition("=")[0].strip() for kv in args.param)
     }
+    for ratio in SWEEPS[OURS]:  # the sweep moves every threshold: each point must be valid
+        try:
+            ours_params(ratio, MonitorParams(**base_kw))
+        except ValueError as exc:
+            print(
+                f"quality: --param with the sweep's WARNING ratio {ratio}: {exc}", file=sys.stderr
+            )
+            return 2
     t0 = time.perf_counter()
     specs = sample_population(args.set, args.n)
 
