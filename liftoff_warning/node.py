@@ -272,6 +272,16 @@ class LiftoffWarningNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        try:
+            self._configure()
+        except StartupError:
+            # Destroy the half-built node now, before main() shuts the context down, so no
+            # node handle is left for the interpreter to finalise after the context is gone.
+            self.destroy_node()
+            raise
+
+    def _configure(self) -> None:
+        """Parameters, table, monitor, publishers and subscriptions (``__init__``'s body)."""
         self._declare_parameters()
         gp = self.get_parameter
         try:
