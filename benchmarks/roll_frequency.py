@@ -63,16 +63,30 @@ def look_alike(true: lm.Trailer, base: lm.Trailer) -> lm.Trailer:
     return trailer_with(base, brentq(gap, 0.0, 3.0), 0.0, base.box_weight_n)
 
 
-def fitted_roll_mode(tr: lm.Trailer, seed: int = 0) -> tuple[np.ndarray, np.ndarray, float]:
-    """(frequency Hz, damping ratio, gain rad/(m/s^2), bias rad), their standard errors, rms."""
-    res = simulate_plant(tr, mixed_drive(tr, 10, seed), PlantConfig.realistic())
+def plant_roll_drive(
+    tr: lm.Trailer, cfg: PlantConfig, source: str = "yaw", seed: int = 0, grid_s: float = GRID_S
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mixed drive on the plant: ``(grid s, lateral acceleration, IMU roll)`` on the grid.
+
+    ``source`` ``yaw``: ``v * yaw rate`` from the sensors; ``accel``: the box's lateral
+    acceleration, the IMU's specific force plus gravity's share ``g sin(roll)`` (REP 103).
+    """
+    res = simulate_plant(tr, mixed_drive(tr, 10, seed), cfg)
     sp, imu = plant_sensor_samples(res, seed=seed)
     t = (imu.stamp_ns - imu.stamp_ns[0]) * 1e-9
     roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
-    speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
-    accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
-    grid = np.arange(0.0, t[-1], GRID_S)
-    a, r = np.interp(grid, t, accel), np.interp(grid, t, roll)
+    if source == "yaw":
+        speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
+        accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
+    else:
+        accel = np.asarray(imu.linear_acceleration_mps2)[:, 1] - tr.gravity_mps2 * np.sin(roll)
+    grid = np.arange(0.0, t[-1], grid_s)
+    return grid, np.interp(grid, t, accel), np.interp(grid, t, roll)
+
+
+def fitted_roll_mode(tr: lm.Trailer, seed: int = 0) -> tuple[np.ndarray, np.ndarray, float]:
+    """(frequency Hz, damping ratio, gain rad/(m/s^2), bias rad), their standard errors, rms."""
+    grid, a, r = plant_roll_drive(tr, PlantConfig.realistic(), "yaw", seed)
 
     def residual(p: np.ndarray) -> np.ndarray:
         f, zeta, gain, bias = p

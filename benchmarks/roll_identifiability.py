@@ -81,12 +81,12 @@ from scipy.optimize import least_squares
 from scipy.signal import lsim
 
 import liftoff_model as lm
-from benchmarks.calibration import CASES, CONFIGURED, mixed_drive
-from benchmarks.roll_frequency import look_alike
+from benchmarks.calibration import CASES, CONFIGURED
+from benchmarks.roll_frequency import look_alike, plant_roll_drive
 from liftoff_model.roll_modes import linear_roll_model
-from liftoff_sim.plant import PlantConfig, plant_sensor_samples, simulate_plant
+from liftoff_sim.plant import PlantConfig
 from liftoff_sim.plant.build import roll_damping
-from liftoff_sim.sensors import SensorSpec, roll_from_quaternion
+from liftoff_sim.sensors import SensorSpec
 from liftoff_warning.calibration import trailer_with
 
 GRID_S = 0.04
@@ -112,17 +112,7 @@ class ProfilePoint:
 
 
 def plant_drive(tr: lm.Trailer, cfg: PlantConfig, source: str, seed: int = 0) -> Drive:
-    res = simulate_plant(tr, mixed_drive(tr, 10, seed), cfg)
-    sp, imu = plant_sensor_samples(res, seed=seed)
-    t = (imu.stamp_ns - imu.stamp_ns[0]) * 1e-9
-    roll = roll_from_quaternion(np.asarray(imu.orientation_xyzw))
-    if source == "yaw":
-        speed = np.interp(imu.stamp_ns, sp.stamp_ns, sp.linear_x_mps)
-        accel = speed * np.asarray(imu.angular_velocity_rps)[:, 2]  # REP 103: + = left
-    else:  # the box's lateral acceleration: specific force plus gravity's share (REP 103)
-        accel = np.asarray(imu.linear_acceleration_mps2)[:, 1] - tr.gravity_mps2 * np.sin(roll)
-    grid = np.arange(0.0, t[-1], GRID_S)
-    return Drive(grid, np.interp(grid, t, accel), np.interp(grid, t, roll))
+    return Drive(*plant_roll_drive(tr, cfg, source, seed, GRID_S))
 
 
 def response(
