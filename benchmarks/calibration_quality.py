@@ -1,7 +1,9 @@
 """Issue 11's quality figure: does ``calibration=apply`` recover the timely-warning rate of a
 correctly configured trailer when the configuration is wrong?
 
-Run: ``.venv/bin/python -m benchmarks.calibration_quality [--drives 12] [--axle-load]``
+Run: ``.venv/bin/python -m benchmarks.calibration_quality [--drives 12] [--axle-load]
+[--param NAME=VALUE ...]`` (``--param``: the ramps' monitors' parameters, as ``liftoff-replay``
+takes them; the warm-up's service keeps the node's defaults)
 
 For each load case of :mod:`benchmarks.calibration` (a trailer the configuration,
 ``thesis-loaded``, does not know: CG 0.3/0.8 m higher, 60 %/120 % of the box weight, a 0.1 m
@@ -45,6 +47,7 @@ import argparse
 import math
 import multiprocessing
 import statistics
+import sys
 import time
 from typing import Any
 
@@ -61,7 +64,8 @@ from liftoff_sim.population import (
     curvature_onsets,
     road_and_speed,
 )
-from liftoff_warning.monitor import LiftoffMonitor
+from liftoff_warning.monitor import LiftoffMonitor, MonitorParams
+from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
 from liftoff_warning.service import CalibrationMode
 
 CONFIGS = ("correct", "mis-configured", "apply")
@@ -108,11 +112,11 @@ def ramp_specs(case: LoadCase, n: int, seed: int) -> list[DriveSpec]:
     return specs
 
 
-def run_case(job: tuple[LoadCase, int, bool, int]) -> dict[str, Any]:
+def run_case(job: tuple[LoadCase, int, bool, int, MonitorParams]) -> dict[str, Any]:
     """Warm-up, then the lifting ramps through the three configurations."""
     from liftoff_sim.plant import DriveInput
 
-    case, n, axle_load, seed = job
+    case, n, axle_load, seed, params = job
     t0 = time.perf_counter()
     base = lm.load_trailer(CONFIGURED)
     true = case.trailer(base)
@@ -137,7 +141,7 @@ def run_case(job: tuple[LoadCase, int, bool, int]) -> dict[str, Any]:
         for cfg, table in tables.items():
             ts: list[float] = []
             lv: list[int] = []
-            for ev in cal.feed(LiftoffMonitor(table), drive):
+            for ev in cal.feed(LiftoffMonitor(table, params), drive):
                 if not lv or int(ev.level) != lv[-1]:
                     ts.append(ev.stamp_s - START_TIME_NS * 1e-9)  # the plant's time
                     lv.append(int(ev.level))
@@ -159,9 +163,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--axle-load", action="store_true", help="calibrate with the axle load")
     ap.add_argument("--case", action="append", default=[])
     ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--param", action="append", default=[], help="the ramps' monitors: NAME=VALUE")
     args = ap.parse_args(argv)
+    try:  # parsed and validated as liftoff-replay --param does
+        params = parse_monitor_params(args.param)
+    except ReplayError as exc:
+        print(f"calibration_quality: {exc}", file=sys.stderr)
+        return 2
     cases = [c for c in CASES if not args.case or c.name in args.case]
-    jobs = [(c, args.drives, args.axle_load, 7 + i) for i, c in enumerate(cases)]
+    jobs = [(c, args.drives, args.axle_load, 7 + i, params) for i, c in enumerate(cases)]
     t0 = time.perf_counter()
     with multiprocessing.get_context("spawn").Pool(args.processes) as pool:
         out = pool.map(run_case, jobs, chunksize=1)

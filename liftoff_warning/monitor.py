@@ -20,6 +20,7 @@ from typing import Any, NamedTuple
 
 from liftoff_model.banked import BankedTable
 from liftoff_model.road import MAX_ANGLE_RAD
+from liftoff_model.solve import static_roll_rad
 from liftoff_model.table import LiftoffTable
 from liftoff_warning.reasons import InputFault, Reason
 
@@ -62,6 +63,24 @@ _BANK_ZERO, _BANK_PARAMETER, _BANK_TOPIC, _BANK_ESTIMATE = range(4)
 AnyTable = LiftoffTable | BankedTable
 #: |lateral acceleration| below which a straight teaches the estimate its tilt offset (m/s^2)
 _BIAS_MAX_ACCEL_MPS2 = 0.3
+#: curvature at which a straight looks up a side's liftoff roll (1/m; the first table node)
+_TINY_CURVATURE = 1e-12
+#: least outward roll travel from the static lean to the liftoff roll the roll ratio uses (rad)
+_MIN_ROLL_TRAVEL_RAD = 1e-4
+
+
+def _level_road_lean(table: AnyTable) -> float:
+    """The model's roll (REP 103) of the table's load at rest on a level road (rad)."""
+    if isinstance(table, BankedTable):
+        lean = table.expected_roll_rad(0.0, 0.0, 0.0)
+    elif table.road_bank_rad == 0.0:
+        lean = table.expected_roll_rad(0.0, 0.0)
+    else:  # a table of one banked road: the model's rest roll on the level road
+        try:
+            lean = static_roll_rad(table.trailer)
+        except ValueError:
+            lean = 0.0
+    return lean if math.isfinite(lean) else 0.0
 
 
 @dataclass(frozen=True)
@@ -74,8 +93,9 @@ class MonitorParams:
     the square of speed, so the dynamic threshold, 0.75 of the static lateral acceleration,
     is a speed ratio of sqrt(0.75) = 0.866: that is CRITICAL.  WARNING comes at 0.80
     (0.64 of the static lateral acceleration, 0.11 below the dynamic threshold), ADVISORY at
-    0.70 (0.49).  Roll ratios follow the lateral-acceleration ratios (the steady roll is
-    nearly linear in lateral acceleration): 0.50 / 0.64 / 0.75.  The time-to-liftoff levels
+    0.70 (0.49).  Roll ratios follow the lateral-acceleration ratios (the steady roll
+    beyond the load's lean at rest is nearly linear in lateral acceleration): 0.50 / 0.64 /
+    0.75; they raise no level on a straight.  The time-to-liftoff levels
     (6 / 3.5 / 1.5 s) give a driver at least the ~2.5 s perception-reaction time before a
     predicted liftoff; they apply only once the speed ratio is at least 0.6 so that short
     transients (a lane change) at low severity do not raise alarms.
@@ -383,6 +403,7 @@ class LiftoffMonitor:
         self.params = params or MonitorParams()
         self.params.validate()
         self.table = table
+        self._lean = _level_road_lean(table)
         self._bank_mode = BANK_SOURCES.index(self.params.bank_source)
         self.stats = MonitorStats()
         self._reset_state()
@@ -395,6 +416,7 @@ class LiftoffMonitor:
         a flat :class:`LiftoffTable` those of its own bank (``road_bank_rad``).
         """
         self.table = table
+        self._lean = _level_road_lean(table)
 
     def set_params(self, params: MonitorParams) -> None:
         """Swap parameters after validating them (raises ``ValueError``, keeps the old)."""
@@ -817,12 +839,18 @@ class LiftoffMonitor:
         a_lat = v * v * kappa  # signed, + = left (centripetal)
         a_abs = abs(a_lat)
         a_rigid = a_lift
+        # The configured load's lean at rest on a level road (a lateral offset's; 0 for a
+        # centred load): the roll levels measure the roll travel from it to the liftoff
+        # roll, which grows linearly with the lateral acceleration as the thresholds assume.
+        lean = self._lean
         if straight:
-            side = 1 if roll >= 0 else -1
+            side = 1 if roll >= lean else -1
             v_lift = INF
             radius = INF
-            roll_lift = side * abs(roll_lift)
-            expected = 0.0
+            # that side's liftoff roll as the radius grows without bound (first table node)
+            far = tab.limits(side * _TINY_CURVATURE).roll_rad  # (banked: the flat road's)
+            roll_lift = far if math.isfinite(far) else side * abs(roll_lift)
+            expected = lean
         else:
             radius = 1.0 / kappa
             expected = (
@@ -848,25 +876,34 @@ class LiftoffMonitor:
                 v_lift *= math.sqrt(a_lift / a_rigid)
         a_ratio = a_abs / a_lift if a_lift > 0 else INF
         speed_ratio = 0.0 if straight else (v / v_lift if v_lift > 0 else INF)
-        # Roll ratio: the measured outward roll over the roll the trailer would show at the
-        # (compliance-corrected) liftoff, c times the model's steady roll there.
+        # Roll ratio: the measured outward roll beyond the static lean over the model's
+        # outward roll from the lean to the (compliance-corrected) liftoff, c times the
+        # model's steady roll there.
+        travel = side * (roll_lift - lean)
+        if not travel > _MIN_ROLL_TRAVEL_RAD:
+            travel = abs(roll_lift)  # (a lean at or beyond the liftoff roll: no travel left)
+            lean = 0.0
         if straight or derate == 0.0:
-            roll_ref = abs(roll_lift)
+            roll_ref = travel
         else:
-            roll_ref = c * abs(
+            at_lift = (
                 self._expected_roll(k_eff, a_lift, bank, b_off)
                 if banked
                 else tab.expected_roll_rad(k_eff, a_lift)
             )
+            roll_ref = c * side * (at_lift - lean)
             if not roll_ref > 0:
-                roll_ref = c * abs(roll_lift)
-        roll_ratio = (side * roll) / roll_ref if roll_ref else math.nan
+                roll_ref = c * travel
+        roll_ratio = side * (roll - lean) / roll_ref if roll_ref else math.nan
         excess = side * (roll - expected)
         ttl = self._time_to_liftoff(v, kappa, a_lift, a_rigid)
 
         # A roll near the liftoff roll without the lateral acceleration to cause it is a
         # start-up transient, a bank or a mounting error, not the first phase of rollover.
-        roll_gated = roll_ratio if a_ratio >= p.roll_ratio_min_accel_ratio else 0.0
+        # On a straight there is no outward side to roll toward and no lateral acceleration
+        # to lift a wheel: roll there is the road's (crown, cross-slope, the run-in to a
+        # superelevation) or a lean, so the roll levels wait for a curve.
+        roll_gated = roll_ratio if a_ratio >= p.roll_ratio_min_accel_ratio and not straight else 0.0
         lvl, reason, code = self._margin_level(speed_ratio, roll_gated, ttl, now)
         # Measured roll well above the model: trailer heavier or higher than configured.
         if a_ratio >= p.roll_excess_min_accel_ratio and excess > max(

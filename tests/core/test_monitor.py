@@ -292,6 +292,51 @@ def test_roll_excess_needs_to_persist(table):
     assert e.level == Level.OK and "heavier" not in e.reason
 
 
+@pytest.fixture(scope="module")
+def offset_table():
+    """``thesis-loaded`` with the box's CG 0.15 m right of centre: it leans right at rest."""
+    return build_table(replace(load_trailer("thesis-loaded"), cg_lat_m=-0.15))
+
+
+def test_offset_load_lean_is_not_roll_toward_liftoff(offset_table):
+    """A load offset's static lean (the model's roll at rest) is where the roll levels
+    start: at rest, and on a straight with it, the roll ratio is 0 and the level OK; in a
+    steady turn at the model's roll the roll ratio equals the lateral-acceleration ratio
+    (the roll travel from the lean is linear in it), on both sides."""
+    lean = offset_table.expected_roll_rad(0.0, 0.0)
+    assert lean > math.radians(0.5)  # right side down (REP 103 roll > 0)
+    mon = LiftoffMonitor(offset_table)
+    t, ev = 0.0, None
+    for _ in range(300):
+        t += 0.01
+        mon.on_speed(t, 25.0)
+        ev = mon.on_imu(t + 0.002, 0.0, lean)
+    assert ev is not None and ev.level == Level.OK, ev.reason
+    assert_allclose(ev.roll_ratio, 0.0, atol=1e-9)
+    assert_allclose(ev.expected_roll_rad, lean, rtol=1e-12)
+    for side in (1, -1):  # toward the offset (left turn: outward is right) and away
+        for frac in (0.4, 0.6):
+            _, ev = steady(offset_table, 150.0, frac, side)
+            assert_allclose(ev.roll_ratio, ev.lateral_accel_ratio, rtol=0.03, atol=0.01)
+
+
+def test_roll_levels_wait_for_a_curve(table):
+    """On a straight (no outward side, no lateral acceleration) a roll as large as the
+    liftoff roll is the road's or a lean: no roll level; the same roll in a curve at low
+    speed is one."""
+    roll_lift = abs(table.lookup(1.0 / 150.0).roll_rad)
+    mon = LiftoffMonitor(table)
+    t, ev = 0.0, None
+    for _ in range(300):
+        t += 0.01
+        mon.on_speed(t, 20.0)
+        ev = mon.on_imu(t + 0.002, 0.0, 0.9 * roll_lift)
+    assert ev is not None and ev.level == Level.OK, ev.reason
+    assert ev.roll_ratio > 0.85  # published as measured
+    _, ev = steady(table, 150.0, 0.5, roll=0.9 * roll_lift)
+    assert ev.level == Level.CRITICAL and "liftoff roll" in ev.reason, ev.reason
+
+
 def test_parameter_validation_names_field():
     with pytest.raises(ValueError, match=r"stale_timeout_s = -1.*allowed range"):
         MonitorParams(stale_timeout_s=-1).validate()
