@@ -24,21 +24,28 @@ Printed per case: the timely rate (WARNING lead >= min(2.5 s, available lead - 1
 definitions of ``liftoff_sim.quality``) and the median lead of the three; target: ``apply``
 within 5 points of the correct configuration.  Two processes, ~70 s on this machine.
 
-Measured 2026-12-18 (12 ramps per case, 11-12 of them lifting; timely % correct /
-mis-configured / apply)::
+Measured 2026-12-18, stop 18 (the monitor with its roll levels from the load's lean; 12 ramps
+per case, 11-12 of them lifting; timely % correct / mis-configured / apply)::
 
-    case          without the axle load           with it (--axle-load)
-    cg+0.3m       75.0 / 66.7 / 83.3              75.0 / 66.7 / 83.3
-    cg+0.8m       66.7 / 75.0 / 91.7              66.7 / 75.0 / 91.7
-    weight60%     63.6 / 72.7 / 72.7 (not applied) 63.6 / 72.7 / 63.6
-    weight120%    83.3 / 91.7 / 91.7              83.3 / 91.7 / 83.3
-    offset+0.1m   81.8 / 90.9 / 90.9 (not applied) 81.8 / 90.9 / 81.8
+    case          without the axle load            with it (--axle-load)
+    cg+0.3m       83.3 / 75.0 / 100.0              83.3 / 75.0 / 100.0
+    cg+0.8m       83.3 / 75.0 / 91.7               83.3 / 75.0 / 91.7
+    weight60%     72.7 / 81.8 / 81.8 (not applied) 72.7 / 81.8 / 72.7
+    weight120%    91.7 / 91.7 / 91.7               91.7 / 91.7 / 91.7
+    offset+0.1m   72.7 / 90.9 / 90.9 (not applied) 72.7 / 90.9 / 81.8
 
 ``apply`` is never below the correct configuration (worst gap +0.0 points): the calibration
 learns the plant's real roll response, tyre compliance included, which the correct rigid
 configuration does not know (its liftoff speed is 1-8 % above the plant's).  The mis-
 configured trailer is not always worse: the monitor's roll channel (measured roll against
 the model's) warns early when the true load rolls more than the configured one.
+
+That channel is the only real-time guard against a load higher than configured; ``--param``
+measures what loosening it costs (mis-configured timely, cg+0.8m / cg+0.3m; default 75.0 /
+75.0): roll levels out of reach (``advisory/warning/critical_roll_ratio`` 1.0/1.1/1.16) 16.7 /
+50.0; roll thresholds x1.3 (0.65/0.83/0.975) 33.3 / 50.0, x1.15 58.3 / 66.7; roll levels only
+from a lateral-acceleration ratio of 0.35 (``roll_ratio_min_accel_ratio``) 25.0 / 75.0; the
+compliance derate alone (``max_compliance_derate=0.3``) 66.7 / 75.0.
 """
 
 from __future__ import annotations
