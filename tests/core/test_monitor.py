@@ -6,7 +6,7 @@ import math
 from dataclasses import replace
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
@@ -318,6 +318,31 @@ def test_offset_load_lean_is_not_roll_toward_liftoff(offset_table):
         for frac in (0.4, 0.6):
             _, ev = steady(offset_table, 150.0, frac, side)
             assert_allclose(ev.roll_ratio, ev.lateral_accel_ratio, rtol=0.03, atol=0.01)
+
+
+_OFFSET_TABLES: dict[float, object] = {}
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    offset_cm=st.integers(-20, 20),
+    radius=st.floats(60.0, 600.0),
+    frac=st.floats(0.2, 0.8),
+    side=st.sampled_from([1, -1]),
+)
+def test_roll_ratio_tracks_the_accel_ratio_for_any_offset(offset_cm, radius, frac, side):
+    """Property: at the model's steady roll the roll ratio equals the lateral-acceleration
+    ratio (the steady roll beyond the lean is near-linear in it), whatever the offset and
+    side; and it is 0 at the lean itself."""
+    if offset_cm not in _OFFSET_TABLES:
+        tr = replace(load_trailer("thesis-loaded"), cg_lat_m=offset_cm / 100.0)
+        _OFFSET_TABLES[offset_cm] = build_table(tr)
+    tab = _OFFSET_TABLES[offset_cm]
+    _, ev = steady(tab, radius, frac, side, seconds=3.0)
+    assert ev.valid
+    assert_allclose(ev.roll_ratio, ev.lateral_accel_ratio, rtol=0.05, atol=0.01)
+    _, at_rest = steady(tab, radius, frac, side, seconds=3.0, roll=tab.expected_roll_rad(0, 0))
+    assert_allclose(at_rest.roll_ratio, 0.0, atol=1e-9)
 
 
 def test_roll_levels_wait_for_a_curve(table):
