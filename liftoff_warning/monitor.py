@@ -69,8 +69,10 @@ _TINY_CURVATURE = 1e-12
 _MIN_ROLL_TRAVEL_RAD = 1e-4
 
 
-def _level_road_lean(table: AnyTable) -> float:
-    """The model's roll (REP 103) of the table's load at rest on a level road (rad)."""
+def _rest_rolls(table: AnyTable) -> tuple[float, dict[int, float]]:
+    """The table's load at rest on a level road: its roll (REP 103, rad; a lateral offset's
+    lean, 0 when centred), and each side's liftoff roll as the radius grows without bound
+    (the first table node; a banked table's flat road), the straight's reference."""
     if isinstance(table, BankedTable):
         lean = table.expected_roll_rad(0.0, 0.0, 0.0)
     elif table.road_bank_rad == 0.0:
@@ -80,7 +82,8 @@ def _level_road_lean(table: AnyTable) -> float:
             lean = static_roll_rad(table.trailer)
         except ValueError:
             lean = 0.0
-    return lean if math.isfinite(lean) else 0.0
+    far = {side: table.limits(side * _TINY_CURVATURE).roll_rad for side in (1, -1)}
+    return (lean if math.isfinite(lean) else 0.0), far
 
 
 @dataclass(frozen=True)
@@ -403,7 +406,7 @@ class LiftoffMonitor:
         self.params = params or MonitorParams()
         self.params.validate()
         self.table = table
-        self._lean = _level_road_lean(table)
+        self._lean, self._far_roll = _rest_rolls(table)
         self._bank_mode = BANK_SOURCES.index(self.params.bank_source)
         self.stats = MonitorStats()
         self._reset_state()
@@ -416,7 +419,7 @@ class LiftoffMonitor:
         a flat :class:`LiftoffTable` those of its own bank (``road_bank_rad``).
         """
         self.table = table
-        self._lean = _level_road_lean(table)
+        self._lean, self._far_roll = _rest_rolls(table)
 
     def set_params(self, params: MonitorParams) -> None:
         """Swap parameters after validating them (raises ``ValueError``, keeps the old)."""
@@ -847,8 +850,7 @@ class LiftoffMonitor:
             side = 1 if roll >= lean else -1
             v_lift = INF
             radius = INF
-            # that side's liftoff roll as the radius grows without bound (first table node)
-            far = tab.limits(side * _TINY_CURVATURE).roll_rad  # (banked: the flat road's)
+            far = self._far_roll[side]  # that side's liftoff roll far from any curve
             roll_lift = far if math.isfinite(far) else side * abs(roll_lift)
             expected = lean
         else:

@@ -484,3 +484,23 @@ def test_recovery_samples_must_be_an_integer():
     for bad in (2.5, True):
         with pytest.raises(ValueError, match="recovery_samples"):
             MonitorParams(recovery_samples=bad).validate()  # type: ignore[arg-type]
+
+
+def test_rest_lean_is_the_models_on_every_kind_of_table():
+    """The lean the roll levels start from is the model's rest roll on the level road,
+    whichever table the monitor has: flat, banked (its bank-0 table), or one banked road."""
+    from liftoff_model.solve import static_roll_rad
+    from liftoff_warning.monitor import _rest_rolls
+
+    tr = replace(load_trailer("thesis-loaded"), cg_lat_m=-0.15)
+    exact = static_roll_rad(tr)
+    for tab in (
+        build_table(tr),
+        build_table(tr, banks_rad=(-0.02, 0.0, 0.04)),
+        build_table(tr, road_bank_rad=0.04),
+    ):
+        lean, far = _rest_rolls(tab)
+        # the tables interpolate the model's steady roll at a = 0 (within 0.1 % of the
+        # direct solve, 0.003 deg here)
+        assert_allclose(lean, exact, rtol=2e-3)
+        assert far[1] > lean > far[-1]  # each side's liftoff roll lies beyond the lean
