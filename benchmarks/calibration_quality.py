@@ -24,7 +24,8 @@ Printed per case: the timely rate (WARNING lead >= min(2.5 s, available lead - 1
 definitions of ``liftoff_sim.quality``) and the median lead of the three; target: ``apply``
 within 5 points of the correct configuration.  Two processes, ~70 s on this machine.
 
-Measured 2026-12-18, stop 18 (the monitor with its roll levels from the load's lean; 12 ramps
+Measured 2026-12-18, stop 19 (the monitor with its roll levels from the load's lean and the
+time to liftoff counted from a speed ratio of 0.45 after 1.2 s of rising curvature; 12 ramps
 per case, 11-12 of them lifting; timely % correct / mis-configured / apply)::
 
     case          without the axle load            with it (--axle-load)
@@ -32,7 +33,10 @@ per case, 11-12 of them lifting; timely % correct / mis-configured / apply)::
     cg+0.8m       83.3 / 75.0 / 91.7               83.3 / 75.0 / 91.7
     weight60%     72.7 / 81.8 / 81.8 (not applied) 72.7 / 81.8 / 72.7
     weight120%    91.7 / 91.7 / 91.7               91.7 / 91.7 / 91.7
-    offset+0.1m   72.7 / 90.9 / 90.9 (not applied) 72.7 / 90.9 / 81.8
+    offset+0.1m   81.8 / 90.9 / 90.9 (not applied) 81.8 / 90.9 / 90.9
+
+(stop 18's: the same but offset+0.1m 72.7 / 90.9 / 90.9 and, with the axle load, 72.7 / 90.9 /
+81.8.)
 
 ``apply`` is never below the correct configuration (worst gap +0.0 points): the calibration
 learns the plant's real roll response, tyre compliance included, which the correct rigid

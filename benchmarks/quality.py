@@ -85,6 +85,7 @@ def ours_params(warning_accel_ratio: float, base: MonitorParams | None = None) -
         critical_ttl_s=b.critical_ttl_s / c,
         ttl_horizon_s=max(b.ttl_horizon_s, b.advisory_ttl_s / c),
         ttl_min_speed_ratio=min(b.ttl_min_speed_ratio * r, 1.0),
+        ttl_rise_min_speed_ratio=min(b.ttl_rise_min_speed_ratio * r, 1.0),
     )
     p.validate()
     return p

@@ -72,8 +72,11 @@ ONSET_CURVATURE_PER_M = 1.0 / 2000.0
 POPULATION_VERSION = "population-2"
 #: Seeds of the two sets (different seeds: nothing of the held-out set is seen in tuning).
 SET_SEEDS = {"dev": 20260101, "heldout": 977_331}
-#: Default sizes.
-SET_SIZES = {"dev": 160, "heldout": 330}
+#: Default sizes.  Drive ``i`` of a set is drawn from ``(seed, i)`` alone, so a larger set
+#: keeps the smaller one as its prefix (its cached drives and figures stay valid): the dev
+#: set grew 160 -> 700 in stop 19, because 160 held 3 lifting spirals (all timely) and hid
+#: what 700 shows (17 of its 33 untimely drives are spirals).
+SET_SIZES = {"dev": 700, "heldout": 330}
 
 FAMILIES: dict[str, float] = {
     "ramp": 0.34,

@@ -101,7 +101,9 @@ class MonitorParams:
     0.75; they raise no level on a straight.  The time-to-liftoff levels
     (6 / 3.5 / 1.5 s) give a driver at least the ~2.5 s perception-reaction time before a
     predicted liftoff; they apply only once the speed ratio is at least 0.6 so that short
-    transients (a lane change) at low severity do not raise alarms.
+    transients (a lane change) at low severity do not raise alarms, or at least 0.5 once
+    the curvature has kept rising on one side for 1.2 s (longer than nearly every lane
+    change's curvature rises: a curve's run-in).
     """
 
     advisory_speed_ratio: float = 0.70
@@ -114,6 +116,13 @@ class MonitorParams:
     warning_ttl_s: float = 3.5
     critical_ttl_s: float = 1.5
     ttl_min_speed_ratio: float = 0.60
+    # Issue 9 (stop 19): a lane change's curvature rises for a quarter of the change (0.4-1.4
+    # s at 20-30 m/s over 50-110 m, over 1.2 s only for the longest at the lowest speeds), a
+    # curve's run-in (clothoid, spiral) for as long as it lasts; once the curvature has kept
+    # rising on one side for ttl_rise_s it is hardly a lane change's swing, and the time to
+    # liftoff counts from this lower speed ratio (1.2 s / 0.5 chosen on dev: README).
+    ttl_rise_s: float = 1.2
+    ttl_rise_min_speed_ratio: float = 0.50
     ttl_horizon_s: float = 10.0
     hysteresis_ratio: float = 0.03
     hysteresis_ttl_s: float = 1.0
@@ -197,6 +206,12 @@ class MonitorParams:
             )
         if self.advisory_ttl_s > self.ttl_horizon_s:
             raise ValueError("advisory_ttl_s must not exceed ttl_horizon_s")
+        if self.ttl_rise_min_speed_ratio > self.ttl_min_speed_ratio:
+            raise ValueError(
+                f"ttl_rise_min_speed_ratio = {self.ttl_rise_min_speed_ratio:g} must not exceed "
+                f"ttl_min_speed_ratio = {self.ttl_min_speed_ratio:g} (it lowers that gate "
+                "while the curvature keeps rising)"
+            )
 
 
 #: Allowed range and meaning of every parameter (used by validation and ROS descriptors).
@@ -211,6 +226,18 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     "warning_ttl_s": (0.1, 60.0, "time to liftoff for WARNING (s)"),
     "critical_ttl_s": (0.05, 60.0, "time to liftoff for CRITICAL (s)"),
     "ttl_min_speed_ratio": (0.0, 1.0, "speed ratio below which time to liftoff is ignored"),
+    "ttl_rise_s": (
+        0.0,
+        30.0,
+        "time the curvature must have kept rising on one side before time to liftoff counts "
+        "from ttl_rise_min_speed_ratio (s)",
+    ),
+    "ttl_rise_min_speed_ratio": (
+        0.0,
+        1.0,
+        "speed ratio from which time to liftoff counts once the curvature has kept rising "
+        "for ttl_rise_s (at most ttl_min_speed_ratio; equal to it = off)",
+    ),
     "ttl_horizon_s": (0.5, 120.0, "prediction horizon (s)"),
     "hysteresis_ratio": (0.0, 0.5, "ratio band below a threshold before stepping down"),
     "hysteresis_ttl_s": (0.0, 30.0, "time-to-liftoff band before stepping down (s)"),
@@ -438,6 +465,8 @@ class LiftoffMonitor:
         self._speed = _Trend()
         self._curv = _Trend()
         self._curv_rate = _Trend()  # its rate's trend: the curvature's acceleration
+        self._rise_since = INF  # since when the curvature has kept rising on one side
+        self._rise_side = 0
         self._roll = _Trend()
         self._ay = _Trend()
         self._compliance = 1.0
@@ -722,6 +751,13 @@ class LiftoffMonitor:
         self._curv.update(kappa, stamp, p.curvature_filter_tau_s, p.trend_filter_tau_s)
         if p.curvature_accel_weight > 0.0:
             self._curv_rate.update(self._curv.rate, stamp, 0.0, p.curvature_accel_tau_s)
+        k = self._curv.value
+        side = 1 if k >= 0 else -1
+        if abs(k) > p.straight_curvature_per_m and side * self._curv.rate > 0.0:
+            if side != self._rise_side:
+                self._rise_since, self._rise_side = stamp, side
+        else:
+            self._rise_since, self._rise_side = INF, 0
 
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> tuple[str, Reason]:
@@ -1126,13 +1162,18 @@ class LiftoffMonitor:
     ) -> tuple[Level, str, int]:
         """Raw level from the thresholds, with hysteresis against the current level.
 
-        A time to liftoff raises a level only once it has stayed within that level's
-        threshold for ``ttl_persist_s`` (a lane change's brief curvature spike
-        extrapolates to a liftoff that never comes).
+        A time to liftoff counts from the speed ratio ``ttl_min_speed_ratio``, or from
+        ``ttl_rise_min_speed_ratio`` once the curvature has kept rising on one side for
+        ``ttl_rise_s`` (longer than a lane change's swing rises), and raises a level only
+        once it has stayed within that level's threshold for ``ttl_persist_s`` (a lane
+        change's brief curvature spike extrapolates to a liftoff that never comes).
         """
         p = self.params
         cur = self._level if self._level != _UNAVAILABLE else _OK
-        ttl_gate = speed_ratio >= p.ttl_min_speed_ratio
+        gate = p.ttl_min_speed_ratio
+        if now - self._rise_since >= p.ttl_rise_s:
+            gate = p.ttl_rise_min_speed_ratio
+        ttl_gate = speed_ratio >= gate
         since = self._ttl_since
         for i, (_lvl, _s, _r, t_thr) in enumerate(self._thresholds()):
             if ttl_gate and ttl <= t_thr + (p.hysteresis_ttl_s if _lvl <= cur else 0.0):

@@ -269,6 +269,63 @@ def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
     assert_allclose(linear, 3.0, atol=0.6)
 
 
+def _first_warning(table, curvature, until_s, params=None, v: float = 20.0):
+    """(time, speed ratio, reason) of the first WARNING-or-higher along a curvature history
+    at constant speed with the roll at 0 (the roll levels out of play), or None."""
+    mon = LiftoffMonitor(table, params)
+    t = 0.0
+    while t < until_s - 1e-9:
+        t += 0.01
+        mon.on_speed(t, v)
+        ev = mon.on_imu(t, v * curvature(t), 0.0)
+        if Level.WARNING <= ev.level <= Level.CRITICAL:
+            return t, ev.speed_ratio, ev
+    return None
+
+
+def test_ttl_counts_earlier_once_the_curvature_keeps_rising(table):
+    """A clothoid run-in (curvature rising from t = 1 s, liftoff at t = 6 s): once it has
+    risen for ttl_rise_s the time to liftoff counts from a speed ratio of 0.5, so WARNING
+    comes before the speed ratio reaches 0.6 -- with the lower gate off, not by then."""
+    k_lift = 1.0 / _radius_of_liftoff(table, 20.0)
+
+    def kappa(t: float) -> float:
+        return k_lift * max(t - 1.0, 0.0) / 5.0
+
+    until = 1.0 + 0.36 * 5.0  # the speed ratio is 0.6 at a lateral-acceleration ratio 0.36
+    hit = _first_warning(table, kappa, until)
+    assert hit is not None
+    t, speed_ratio, ev = hit
+    assert t - 1.0 >= MonitorParams().ttl_rise_s  # not before the rise has lasted
+    p = MonitorParams()
+    assert p.ttl_rise_min_speed_ratio <= speed_ratio < p.ttl_min_speed_ratio
+    assert "liftoff predicted" in ev.reason
+    assert _first_warning(table, kappa, until, MonitorParams(ttl_rise_min_speed_ratio=0.6)) is None
+
+
+@pytest.mark.parametrize("period_s", [2.0, 3.0, 4.0])
+def test_a_lane_change_swing_does_not_lower_the_ttl_gate(table, period_s):
+    """A sinusoidal lane change peaking at a speed ratio of 0.58: its curvature rises for a
+    quarter period (0.5-1 s), shorter than ttl_rise_s, so its extrapolated liftoff stays
+    below the 0.6 gate; the same swing with the gate at 0.45 throughout would warn."""
+    amp = 0.34 / _radius_of_liftoff(table, 20.0)
+
+    def kappa(t: float) -> float:
+        if not 1.0 <= t <= 1.0 + period_s:
+            return 0.0
+        return amp * math.sin(2 * math.pi * (t - 1.0) / period_s)
+
+    until = 1.5 + period_s
+    assert _first_warning(table, kappa, until) is None
+    low = MonitorParams(ttl_min_speed_ratio=0.45, ttl_rise_min_speed_ratio=0.45)
+    assert _first_warning(table, kappa, until, low) is not None
+
+
+def test_ttl_rise_gate_may_not_exceed_the_gate_it_lowers():
+    with pytest.raises(ValueError, match=r"ttl_rise_min_speed_ratio = 0\.7 must not exceed"):
+        MonitorParams(ttl_rise_min_speed_ratio=0.7).validate()
+
+
 def test_roll_well_above_model_raises_level(table):
     radius, frac = 200.0, 0.5
     _, ok = steady(table, radius, frac)

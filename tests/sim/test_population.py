@@ -23,6 +23,16 @@ def test_sampling_is_deterministic_and_sets_differ() -> None:
     assert {s.hand for s in a} == {"left", "right"}
 
 
+def test_a_larger_set_keeps_the_smaller_one_as_its_prefix() -> None:
+    """Drive i depends on (seed, i) only: growing the dev set (160 -> 700) leaves the first
+    160 drives, their cache keys and every figure measured on them unchanged."""
+    small = pop.sample_population("dev", 160)
+    large = pop.sample_population("dev")
+    assert len(large) == pop.SET_SIZES["dev"] > len(small)
+    assert [s.key() for s in large[:160]] == [s.key() for s in small]
+    assert sum(s.family == "spiral" for s in large) >= 60  # enough spirals to tune on
+
+
 def test_banks_are_drawn_in_their_ranges_with_level_roads_among_them() -> None:
     specs = pop.sample_population("dev", 160)
     rise = {
