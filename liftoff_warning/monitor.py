@@ -101,7 +101,7 @@ class MonitorParams:
     0.75; they raise no level on a straight.  The time-to-liftoff levels
     (6 / 3.5 / 1.5 s) give a driver at least the ~2.5 s perception-reaction time before a
     predicted liftoff; they apply only once the speed ratio is at least 0.6 so that short
-    transients (a lane change) at low severity do not raise alarms, or at least 0.5 once
+    transients (a lane change) at low severity do not raise alarms, or at least 0.45 once
     the curvature has kept rising on one side for 1.2 s (longer than nearly every lane
     change's curvature rises: a curve's run-in).
     """
@@ -120,9 +120,9 @@ class MonitorParams:
     # s at 20-30 m/s over 50-110 m, over 1.2 s only for the longest at the lowest speeds), a
     # curve's run-in (clothoid, spiral) for as long as it lasts; once the curvature has kept
     # rising on one side for ttl_rise_s it is hardly a lane change's swing, and the time to
-    # liftoff counts from this lower speed ratio (1.2 s / 0.5 chosen on dev: README).
+    # liftoff counts from this lower speed ratio (1.2 s / 0.45 chosen on dev: README).
     ttl_rise_s: float = 1.2
-    ttl_rise_min_speed_ratio: float = 0.50
+    ttl_rise_min_speed_ratio: float = 0.45
     ttl_horizon_s: float = 10.0
     hysteresis_ratio: float = 0.03
     hysteresis_ttl_s: float = 1.0

@@ -285,7 +285,7 @@ def _first_warning(table, curvature, until_s, params=None, v: float = 20.0):
 
 def test_ttl_counts_earlier_once_the_curvature_keeps_rising(table):
     """A clothoid run-in (curvature rising from t = 1 s, liftoff at t = 6 s): once it has
-    risen for ttl_rise_s the time to liftoff counts from a speed ratio of 0.5, so WARNING
+    risen for ttl_rise_s the time to liftoff counts from a speed ratio of 0.45, so WARNING
     comes before the speed ratio reaches 0.6 -- with the lower gate off, not by then."""
     k_lift = 1.0 / _radius_of_liftoff(table, 20.0)
 
