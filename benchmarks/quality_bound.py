@@ -146,11 +146,12 @@ def twin_of(spec: DriveSpec) -> tuple[DriveSpec, float] | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="quality_bound", description=__doc__.split("\n")[0])
     ap.add_argument("--set", default="heldout", choices=("dev", "heldout"))
+    ap.add_argument("-n", type=int, default=None, help="drives (default: the set's size)")
     ap.add_argument("--cache", default="out/quality-cache")
     ap.add_argument("--processes", type=int, default=2)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    recs = run_population(sample_population(args.set), args.cache, args.processes)
+    recs = run_population(sample_population(args.set, args.n), args.cache, args.processes)
     benign = [r for r in recs if r.label == BENIGN]
     bound: list[tuple[DriveRecord, DriveRecord, float, float]] = []
     tried = lifted = 0
