@@ -270,7 +270,7 @@ def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
 
 
 def _first_warning(table, curvature, until_s, params=None, v: float = 20.0):
-    """(time, speed ratio, reason) of the first WARNING-or-higher along a curvature history
+    """(time, speed ratio, evaluation) of the first WARNING-or-higher along a curvature history
     at constant speed with the roll at 0 (the roll levels out of play), or None."""
     mon = LiftoffMonitor(table, params)
     t = 0.0
@@ -296,8 +296,8 @@ def test_ttl_counts_earlier_once_the_curvature_keeps_rising(table):
     hit = _first_warning(table, kappa, until)
     assert hit is not None
     t, speed_ratio, ev = hit
-    assert t - 1.0 >= MonitorParams().ttl_rise_s  # not before the rise has lasted
     p = MonitorParams()
+    assert t - 1.0 >= p.ttl_rise_s  # not before the rise has lasted
     assert p.ttl_rise_min_speed_ratio <= speed_ratio < p.ttl_min_speed_ratio
     assert "liftoff predicted" in ev.reason
     assert _first_warning(table, kappa, until, MonitorParams(ttl_rise_min_speed_ratio=0.6)) is None
