@@ -226,15 +226,21 @@ def _radius_of_liftoff(table, v: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def _ttl_along(table, weight: float, curvature, until_s: float, v: float = 20.0) -> float:
-    mon = LiftoffMonitor(table, MonitorParams(curvature_accel_weight=weight))
-    t, ev = 0.0, None
+def _along(table, curvature, until_s: float, params=None, v: float = 20.0):
+    """(time, evaluation) every 10 ms along a curvature history at constant speed ``v``,
+    the roll at 0 (the roll levels out of play)."""
+    mon = LiftoffMonitor(table, params)
+    t = 0.0
     while t < until_s - 1e-9:
         t += 0.01
         mon.on_speed(t, v)
-        ev = mon.on_imu(t, v * curvature(t), 0.0)
-    assert ev is not None
-    return ev.time_to_liftoff_s
+        yield t, mon.on_imu(t, v * curvature(t), 0.0)
+
+
+def _ttl_along(table, weight: float, curvature, until_s: float) -> float:
+    evs = list(_along(table, curvature, until_s, MonitorParams(curvature_accel_weight=weight)))
+    assert evs
+    return evs[-1][1].time_to_liftoff_s
 
 
 def test_ttl_of_a_decreasing_radius_spiral_uses_the_curvature_acceleration(table):
@@ -269,15 +275,10 @@ def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
     assert_allclose(linear, 3.0, atol=0.6)
 
 
-def _first_warning(table, curvature, until_s, params=None, v: float = 20.0):
-    """(time, speed ratio, evaluation) of the first WARNING-or-higher along a curvature history
-    at constant speed with the roll at 0 (the roll levels out of play), or None."""
-    mon = LiftoffMonitor(table, params)
-    t = 0.0
-    while t < until_s - 1e-9:
-        t += 0.01
-        mon.on_speed(t, v)
-        ev = mon.on_imu(t, v * curvature(t), 0.0)
+def _first_warning(table, curvature, until_s, params=None):
+    """(time, speed ratio, evaluation) of the first WARNING-or-higher along ``_along``, or
+    None."""
+    for t, ev in _along(table, curvature, until_s, params):
         if Level.WARNING <= ev.level <= Level.CRITICAL:
             return t, ev.speed_ratio, ev
     return None
