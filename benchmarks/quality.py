@@ -43,16 +43,18 @@ from liftoff_sim.population import (
     sample_population,
 )
 from liftoff_warning import samples
-from liftoff_warning.monitor import LiftoffMonitor, MonitorParams
+from liftoff_warning.monitor import PARAM_RANGES, LiftoffMonitor, MonitorParams
 from liftoff_warning.peers import PEERS
 from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
 from liftoff_warning.service import banks_for
 
 OURS = "ours"
 #: Swept WARNING thresholds: ours as the WARNING lateral-acceleration ratio (0.64 nominal;
-#: every threshold of ours scales with it), the peers on their own index.
+#: every threshold of ours scales with it), the peers on their own index.  Ours runs to 1.7
+#: so that it has points at <= 10 % false warnings, where issue 9 compares it with the
+#: peers.
 SWEEPS: dict[str, tuple[float, ...]] = {
-    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90, 1.0, 1.1),
+    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90, 1.0, 1.1, 1.25, 1.45, 1.7),
     "static-threshold": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
     "ltr": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
     "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8, 1 / 0.5),
@@ -67,19 +69,22 @@ def ours_params(warning_accel_ratio: float, base: MonitorParams | None = None) -
     """The monitor's parameters with every threshold moved by ``warning / 0.64``.
 
     Speed ratios scale with its square root (lateral acceleration goes with speed squared),
-    roll ratios with it, times to liftoff inversely.
+    roll ratios with it (capped just under their range's top), times to liftoff inversely.
     """
     b = MonitorParams() if base is None else base
     c = warning_accel_ratio / BASE_WARNING_ACCEL_RATIO
     r = math.sqrt(c)
+    # A roll ratio pushed past its range's top (twice the liftoff roll: reached, if at all,
+    # only after liftoff) stays just under it, in order: that level's roll is out of reach.
+    top = PARAM_RANGES["critical_roll_ratio"][1]
     p = replace(
         b,
         advisory_speed_ratio=b.advisory_speed_ratio * r,
         warning_speed_ratio=b.warning_speed_ratio * r,
         critical_speed_ratio=b.critical_speed_ratio * r,
-        advisory_roll_ratio=b.advisory_roll_ratio * c,
-        warning_roll_ratio=b.warning_roll_ratio * c,
-        critical_roll_ratio=b.critical_roll_ratio * c,
+        advisory_roll_ratio=min(b.advisory_roll_ratio * c, top - 0.02),
+        warning_roll_ratio=min(b.warning_roll_ratio * c, top - 0.01),
+        critical_roll_ratio=min(b.critical_roll_ratio * c, top),
         advisory_ttl_s=b.advisory_ttl_s / c,
         warning_ttl_s=b.warning_ttl_s / c,
         critical_ttl_s=b.critical_ttl_s / c,

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.quality import main
+from benchmarks.quality import OURS, SWEEPS, main, ours_params
+from liftoff_warning.monitor import PARAM_RANGES, MonitorParams
 
 
 @pytest.mark.parametrize(
@@ -15,8 +16,8 @@ from benchmarks.quality import main
         (["warning_roll_ratio=7"], "warning_roll_ratio"),
         (["no_such_parameter=1"], "no_such_parameter"),
         (
-            ["advisory_roll_ratio=1.8", "warning_roll_ratio=1.9", "critical_roll_ratio=2.0"],
-            "sweep's WARNING ratio 0.72: advisory_roll_ratio = 2.025: allowed range [0.05, 2]",
+            ["critical_ttl_s=0.06"],
+            "sweep's WARNING ratio 0.8: critical_ttl_s = 0.048: allowed range [0.05, 60]",
         ),
     ],
 )
@@ -41,3 +42,22 @@ def test_calibration_quality_bad_param_exits_2(capsys, param, expected):
     assert calibration_quality.main(["--param", param]) == 2
     err = capsys.readouterr().err
     assert err.startswith("calibration_quality: ") and expected in err
+
+
+def test_the_sweep_keeps_roll_levels_in_range_and_order_where_they_pass_its_top():
+    """Up the sweep the roll ratios grow with the WARNING ratio; past their range's top
+    (twice the liftoff roll) they stay just under it, ordered, instead of refusing the
+    user's ``--param`` (a CRITICAL roll ratio of 0.9 passes it at the sweep's 1.45)."""
+    top = PARAM_RANGES["critical_roll_ratio"][1]
+    base = MonitorParams(advisory_roll_ratio=0.76, warning_roll_ratio=0.8, critical_roll_ratio=0.9)
+    last = ours_params(SWEEPS[OURS][-1], base)
+    assert (last.advisory_roll_ratio, last.warning_roll_ratio, last.critical_roll_ratio) == (
+        top - 0.02,
+        top - 0.01,
+        top,
+    )
+    nominal = ours_params(0.64, base)
+    assert nominal.critical_roll_ratio == pytest.approx(0.9)  # unscaled at the nominal point
+    for ratio in SWEEPS[OURS]:
+        p = ours_params(ratio, base)  # validates
+        assert p.advisory_roll_ratio < p.warning_roll_ratio < p.critical_roll_ratio <= top
