@@ -50,11 +50,11 @@ from liftoff_warning.service import banks_for
 
 OURS = "ours"
 #: Swept WARNING thresholds: ours as the WARNING lateral-acceleration ratio (0.64 nominal;
-#: every threshold of ours scales with it), the peers on their own index.  Ours runs to 1.7
+#: every threshold of ours scales with it), the peers on their own index.  Ours runs to 2.4
 #: so that it has points at <= 10 % false warnings, where issue 9 compares it with the
-#: peers.
+#: peers (at 1.7 the held-out set's false warnings were still 11.6 %, dev's 8.2 %).
 SWEEPS: dict[str, tuple[float, ...]] = {
-    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90, 1.0, 1.1, 1.25, 1.45, 1.7),
+    OURS: (0.40, 0.48, 0.56, 0.64, 0.72, 0.80, 0.90, 1.0, 1.1, 1.25, 1.45, 1.7, 2.0, 2.4),
     "static-threshold": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
     "ltr": (0.35, 0.42, 0.50, 0.57, 0.64, 0.72, 0.80, 0.90, 1.0),
     "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8, 1 / 0.5),

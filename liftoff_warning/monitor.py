@@ -129,9 +129,15 @@ class MonitorParams:
     hold_time_s: float = 1.0
     stale_timeout_s: float = 0.5
     speed_filter_tau_s: float = 0.15
-    curvature_filter_tau_s: float = 0.25
+    # Issue 9 (stop 20): the curvature's low-pass and the trends' (speed, curvature, roll,
+    # lateral acceleration) were 0.25 / 0.6 s; a curve's run-in reached the time to liftoff
+    # that much later. 0.1 / 0.3 s on the development set: timely 86.8 -> 93.4 %, >= 2.5 s
+    # with 4 s available 72.6 -> 82.3 %, benign drives warned 51.3 -> 53.1 %; along the
+    # threshold sweep the timely rate is higher at equal false warnings (README "Warning
+    # quality").
+    curvature_filter_tau_s: float = 0.1
     roll_filter_tau_s: float = 0.15
-    trend_filter_tau_s: float = 0.6
+    trend_filter_tau_s: float = 0.3
     min_speed_for_curvature_mps: float = 2.0
     straight_curvature_per_m: float = 2.0e-4
     roll_excess_rad: float = math.radians(1.0)
@@ -246,7 +252,11 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     "speed_filter_tau_s": (0.0, 10.0, "speed low-pass time constant (s)"),
     "curvature_filter_tau_s": (0.0, 10.0, "curvature (R estimate) low-pass time constant (s)"),
     "roll_filter_tau_s": (0.0, 10.0, "roll low-pass time constant (s)"),
-    "trend_filter_tau_s": (0.01, 30.0, "time constant of the speed/curvature trends (s)"),
+    "trend_filter_tau_s": (
+        0.01,
+        30.0,
+        "time constant of the speed, curvature, roll and lateral-acceleration trends (s)",
+    ),
     "min_speed_for_curvature_mps": (0.1, 20.0, "speed below which curvature is damped (m/s)"),
     "straight_curvature_per_m": (0.0, 0.01, "curvature treated as straight road (1/m)"),
     "roll_excess_rad": (0.0, 0.5, "roll above the model's expected roll to flag (rad)"),
