@@ -56,6 +56,13 @@ class ReplaySeries:
     def __len__(self) -> int:
         return int(self.stamp_s.shape[0])
 
+    def levels_by_stamp(self) -> dict[int, int]:
+        """The level after the last evaluation at each stamp (ns, as the header carries it),
+        heartbeat evaluations included: the node publishes their level changes as margins
+        too, so a live and an offline replay of one bag give the same map."""
+        stamps = np.round(self.stamp_s * 1e9).astype(np.int64)
+        return dict(zip(stamps.tolist(), self.level.tolist(), strict=True))
+
 
 @dataclass(frozen=True)
 class LevelChange:

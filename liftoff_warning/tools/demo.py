@@ -8,13 +8,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
 from liftoff_model import DEFAULT_PRESET
 from liftoff_warning.bagio import list_topics
 from liftoff_warning.replay import (
     ReplayError,
-    ReplayResult,
     replay_live,
     replay_offline,
     resolve_topic_map,
@@ -100,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     same = (
         live.series is not None
         and offline.series is not None
-        and _levels_by_stamp(live) == _levels_by_stamp(offline)
+        and live.series.levels_by_stamp() == offline.series.levels_by_stamp()
     )
     print(
         f"liftoff-demo: node vs offline replay: {live.evaluations} vs {offline.evaluations}"
@@ -108,15 +105,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"outputs in {out}/ (demo.png, demo.mcap, demo-live.mcap)"
     )
     return 0 if live.ok and same else 1
-
-
-def _levels_by_stamp(result: ReplayResult) -> dict[int, int]:
-    """Level after the last evaluation at each stamp (ns), excluding heartbeats."""
-    ser = result.series
-    assert ser is not None
-    keep = ~ser.heartbeat
-    stamps = np.round(ser.stamp_s[keep] * 1e9).astype(np.int64)
-    return dict(zip(stamps.tolist(), ser.level[keep].tolist(), strict=True))
 
 
 if __name__ == "__main__":

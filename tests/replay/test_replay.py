@@ -628,6 +628,23 @@ def test_progress_bar_only_on_a_tty(tmp_path, ramp_bag: Path, table, monkeypatch
     assert "liftoff-replay [" in sys.stderr.getvalue()
 
 
+def test_levels_by_stamp_keeps_the_heartbeats_level_changes(tmp_path, table) -> None:
+    """The node publishes a heartbeat's level change as margins, so the map a live replay is
+    compared by (``liftoff-demo``, the differential test) holds it: inputs silent for 2.5 s
+    go UNAVAILABLE at heartbeat stamps, which the map keeps (a demo once left them out and
+    called an identical live run different)."""
+    bag = tmp_path / "gap.mcap"
+    write_drive(bag, table, steady(12.0, 150.0), seconds=9.0, gap=(4.0, 6.5))
+    ser = replay_offline(bag, table).series
+    assert ser is not None
+    beats = np.flatnonzero(ser.heartbeat)
+    assert beats.size > 0
+    by_stamp = ser.levels_by_stamp()
+    assert len(by_stamp) == len(np.unique(np.round(ser.stamp_s * 1e9)))
+    got = {by_stamp[round(float(ser.stamp_s[i]) * 1e9)] for i in beats}
+    assert Level.UNAVAILABLE in got
+
+
 # -- recorded drives in bags/ ---------------------------------------------------------------
 BAGS = sorted((REPO / "bags").glob("*.mcap"))
 
@@ -711,11 +728,8 @@ def test_live_replay_matches_offline(
     lo, off = live.series, offline.series
     assert lo is not None and off is not None
 
-    def last_level_by_stamp(stamps: np.ndarray, levels: np.ndarray) -> dict[int, int]:
-        return {round(t * NS): lv for t, lv in zip(stamps.tolist(), levels.tolist(), strict=True)}
-
-    want = last_level_by_stamp(off.stamp_s, off.level)
-    got = last_level_by_stamp(lo.stamp_s, lo.level)
+    # the map liftoff-demo compares too (heartbeat level changes included)
+    want, got = off.levels_by_stamp(), lo.levels_by_stamp()
     missing = sorted(set(want) - set(got))
     assert not missing, f"{len(missing)} offline stamps not in the live margins: {missing[:5]}"
     diff = [(t, want[t], got[t]) for t in want if want[t] != got[t]]
