@@ -313,11 +313,11 @@ def test_gyro_noise_on_a_steady_arc_raises_no_warning(table, radius_m):
     """A steady arc at 0.72 of the liftoff speed (ADVISORY by the speed ratio) with the
     yaw-rate noise of the bundled drives' IMU (0.003 rad/s at 100 Hz, liftoff_sim.sensors)
     and 0.05 m/s on the speed: the trends' noise must not predict a liftoff within the
-    WARNING time, over 40 s, for any of three seeds (filters of 0.05 / 0.2 s do, at 400 m:
-    the bound from the other side)."""
-    rng = np.random.default_rng(7)
+    WARNING time, over 40 s, for any of three seeds (filters of 0.05 / 0.2 s do, at 150 and
+    400 m: the bound from the other side)."""
     v = 0.72 * math.sqrt(table.lookup(1.0 / radius_m).lateral_accel_mps2 * radius_m)
-    for _seed in range(3):
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
         mon = LiftoffMonitor(table)
         levels = set()
         for i in range(1, 4001):
