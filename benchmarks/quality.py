@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from liftoff_sim.population import (
     BENIGN,
     LIFTING,
     NEAR_MISS,
+    NEAR_MISS_FRACTION,
     START_TIME_NS,
     DriveRecord,
     counts,
@@ -43,8 +44,9 @@ from liftoff_sim.population import (
     sample_population,
 )
 from liftoff_warning import samples
-from liftoff_warning.monitor import PARAM_RANGES, LiftoffMonitor, MonitorParams
+from liftoff_warning.monitor import PARAM_RANGES, Level, LiftoffMonitor, MonitorParams
 from liftoff_warning.peers import PEERS
+from liftoff_warning.reasons import Reason
 from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
 from liftoff_warning.service import banks_for
 
@@ -113,15 +115,29 @@ def read_inputs(path: str) -> list[tuple[int, int, list[float]]]:
     return out
 
 
-def run_levels(
-    monitor: LiftoffMonitor, msgs: Sequence[tuple[int, int, list[float]]]
-) -> tuple[list[float], list[int]]:
-    """Feed the messages; the level changes as (times from the drive start, levels)."""
+class LevelTrace(NamedTuple):
+    """One algorithm's levels over a drive: the level changes and where WARNING began."""
+
+    #: times of the level changes, from the drive's start (s)
+    times_s: list[float]
+    #: the level from each of those times on (:class:`~liftoff_warning.monitor.Level` codes)
+    levels: list[int]
+    #: the first evaluation at WARNING or CRITICAL (s from the drive's start; None: never)
+    first_warning_s: float | None
+    #: its :class:`~liftoff_warning.reasons.Reason` bits (0 when there was none)
+    first_warning_reason: int
+
+
+def run_levels(monitor: LiftoffMonitor, msgs: Sequence[tuple[int, int, list[float]]]) -> LevelTrace:
+    """Feed the messages; the level changes and the first WARNING's time and reason."""
     feed = samples.feed
     ts: list[float] = []
     lv: list[int] = []
     last = -1
     t0 = START_TIME_NS * 1e-9
+    first_s: float | None = None
+    first_code = 0
+    warning, critical = int(Level.WARNING), int(Level.CRITICAL)
     for role, st, v in msgs:
         ev = feed(monitor, role, st, v)
         level = int(ev.level)
@@ -129,7 +145,20 @@ def run_levels(
             ts.append(ev.stamp_s - t0)
             lv.append(level)
             last = level
-    return ts, lv
+            if first_s is None and warning <= level <= critical:
+                first_s, first_code = ev.stamp_s - t0, int(ev.reason_code)
+    return LevelTrace(ts, lv, first_s, first_code)
+
+
+#: The reason bits a first WARNING is attributed to (the rest are qualifiers: holding, bank).
+SOURCE_BITS = (Reason.SPEED_RATIO, Reason.ROLL_RATIO, Reason.TIME_TO_LIFTOFF, Reason.ROLL_EXCESS)
+
+
+def warning_source(code: int) -> str:
+    """A first WARNING's source, from its reason bits: e.g. ``TIME_TO_LIFTOFF`` or
+    ``SPEED_RATIO+ROLL_RATIO``; ``index`` for a peer (its one index sets no bit)."""
+    names = [b.name for b in SOURCE_BITS if code & b and b.name]
+    return "+".join(names) if names else "index"
 
 
 def make_monitor(
@@ -179,10 +208,12 @@ def evaluate_drive(
         rows = []
         for thr in SWEEPS[alg]:
             tab = ours_table if alg == OURS else table
-            ts, lv = run_levels(make_monitor(alg, thr, tab, base), msgs)
+            ts, lv, first_s, first_code = run_levels(make_monitor(alg, thr, tab, base), msgs)
             row: dict[str, Any] = {
                 "advisory": q.ever_at_least(lv, q.ADVISORY),
                 "warning": q.ever_at_least(lv, q.WARNING),
+                "first_warning_s": first_s,
+                "first_warning_source": None if first_s is None else warning_source(first_code),
             }
             if t_lift is not None:
                 row["lead"] = q.lead_s(ts, lv, t_lift)
@@ -231,8 +262,39 @@ def point_metrics(
         "near_miss_advisory": _pct([row(r)["advisory"] for r in near]),
         "untimely": [r.spec.name for r, t in zip(lift, timely, strict=True) if not t],
         "false_warnings": [r.spec.name for r in benign if row(r)["warning"]],
+        "false_warning_by_min_load": [
+            (lo, hi, len(b), sum(bool(row(r)["warning"]) for r in b))
+            for lo, hi in MIN_LOAD_BANDS
+            for b in [[r for r in benign if lo <= r.min_load_fraction < hi]]
+        ],
+        "false_warning_sources": false_warning_sources(
+            [
+                (r.spec.family, row(r).get("first_warning_source"))
+                for r in benign
+                if row(r)["warning"]
+            ]
+        ),
         "missed_drives": [r.spec.name for r in lift if row(r)["missed"]],
     }
+
+
+#: Bands of a benign drive's minimum inner-wheel load (fraction of static; benign starts at
+#: :data:`~liftoff_sim.population.NEAR_MISS_FRACTION`): how close it came, against how often
+#: each algorithm warned on it.
+MIN_LOAD_BANDS = ((NEAR_MISS_FRACTION, 0.4), (0.4, 0.6), (0.6, 0.8), (0.8, math.inf))
+
+
+def false_warning_sources(
+    warned: Sequence[tuple[str, str | None]],
+) -> dict[str, dict[str, int]]:
+    """Warned benign drives counted by their first WARNING's source, then by family, each
+    most frequent first: ``{source: {family: drives}}`` from ``(family, source)`` pairs."""
+    by: dict[str, dict[str, int]] = {}
+    for family, source in warned:
+        fam = by.setdefault(source or "unknown", {})
+        fam[family] = fam.get(family, 0) + 1
+    ordered = sorted(by.items(), key=lambda kv: (-sum(kv[1].values()), kv[0]))
+    return {src: dict(sorted(fam.items(), key=lambda kv: (-kv[1], kv[0]))) for src, fam in ordered}
 
 
 def _fmt_lead(x: float) -> str:
@@ -275,6 +337,23 @@ def report(
             for m in metrics[alg]
         )
         echo(f"  {alg:<18} {pts}")
+    echo("")
+    echo("benign drives with a WARNING (nominal), by their minimum inner load (% of static):")
+    bands = nominal[ALGORITHMS[0]]["false_warning_by_min_load"]
+    echo(
+        f"  {'algorithm':<18} "
+        + " ".join(
+            f"{f'{100 * lo:.0f}-{100 * hi:.0f} %' if hi < math.inf else f'>= {100 * lo:.0f} %':>10}"
+            f" ({n:3d})"
+            for lo, hi, n, _w in bands
+        )
+    )
+    for alg in ALGORITHMS:
+        cells = " ".join(
+            f"{q.percent(w, n):15.1f}%"
+            for _lo, _hi, n, w in nominal[alg]["false_warning_by_min_load"]
+        )
+        echo(f"  {alg:<18} {cells}")
     # Target: at each of ours' points with FW <= 10 %, a higher timely rate than every peer
     # at the same or lower false-warning rate.
     beats_all = False
@@ -309,6 +388,10 @@ def report(
         echo("ours (nominal) untimely: " + (", ".join(m["untimely"]) or "none"))
         echo("ours (nominal) missed: " + (", ".join(m["missed_drives"]) or "none"))
         echo("ours (nominal) false warnings: " + (", ".join(m["false_warnings"]) or "none"))
+        echo("ours (nominal) false warnings by the first WARNING's source (drives, by family):")
+        for src, fams in m["false_warning_sources"].items():
+            detail = ", ".join(f"{f} {n}" for f, n in fams.items())
+            echo(f"  {src}: {sum(fams.values())} ({detail})")
     echo("")
     echo(
         "per lifting drive: road bank (rise/run, % toward the curve centre: superelevation; "
