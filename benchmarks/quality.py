@@ -316,6 +316,14 @@ def report(
         for alg in ALGORITHMS
     }
     nominal = {alg: metrics[alg][SWEEPS[alg].index(NOMINAL[alg])] for alg in ALGORITHMS}
+    for alg in ALGORITHMS:  # summary.json: when and why each false warning began (nominal)
+        i = SWEEPS[alg].index(NOMINAL[alg])
+        nominal[alg] = dict(nominal[alg])
+        nominal[alg]["false_warning_first"] = {
+            name: [row["first_warning_s"], row["first_warning_source"]]
+            for name in nominal[alg]["false_warnings"]
+            for row in [evals[name]["results"][alg][i]]
+        }
     echo("")
     echo(
         "algorithm          WARN>=2.5s  timely  WARN>=2.5s|avail>=4  missed  median lead"

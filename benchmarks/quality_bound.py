@@ -1,10 +1,10 @@
 """Issue 9's targets against causality: benign drives that no timely monitor can spare.
 
 Run: ``.venv/bin/python -m benchmarks.quality_bound [--set heldout] [--cache DIR]`` (the
-population from the cache, plus one plant run per twin: ~1-2 min)
+population from the cache, plus one plant run per twin: ~3 min held-out, ~6 min dev)
 
-A benign drive ``j`` whose road runs in to its arc by a growing curvature (a constant-speed
-clothoid ramp entry; a decreasing-radius spiral) on a level road has a **twin**: the drive the
+A benign drive ``j`` whose road runs in to its arc by a growing curvature (a clothoid ramp
+entry; a decreasing-radius spiral) has a **twin**: the drive the
 population's own family rules make with everything equal (trailer, hand, speed, seed) but a
 tighter arc, reached by continuing the same run-in (the clothoid's curvature rate, the
 spiral's radius rate) for longer.  Up to the time ``t_d`` at which ``j``'s run-in ends the two
@@ -19,9 +19,8 @@ false-warning rate that "every lifting drive timely" allows from below.
 The twin is kept inside the family's ranges (ramp: arc radius 40-150 m, clothoid 40-140 m;
 spiral: end radius 40-100 m, length 120-260 m; speed <= 30 m/s and 0.97-1.15 of the twin
 arc's rigid liftoff speed, the population's lifting stratum), so it is a drive the
-population could contain.  Banked and braking drives are left out (their twin would differ
-before ``t_d``: the bank follows the curvature relative to its maximum; the entry speed of a
-braking ramp depends on the clothoid's length), so the count is a lower bound.
+population could contain; benign drives without such a twin (other families, twins out of
+range) are not counted, so the count is a lower bound.
 
 Each twin's bank is scaled so that the bank at each curvature is ``j``'s (the population's
 superelevation follows ``|kappa| / kappa_max``), kept within -2 % to +8 %; a braking ramp's
@@ -29,14 +28,15 @@ twin enters at the same speed and brakes at the same rate to its own (lower) arc
 its speed parts from ``j``'s where ``j``'s braking ends; the twin with the highest speed ratio
 in the stratum is taken (it lifts on the clothoid, earliest).
 
-Measured 2026-12-18: held-out (~2 min) 7 of the 199 benign drives have a twin in the
-ranges, all 7 twins lift on the plant, and for 3 (2 spirals, 1 ramp: 1.5 %) the twin's
-deadline is before the divergence; dev (~1 min) 5 twins, 4 lift, all 4 forced (3 spirals,
-1 ramp): 4 of 82 benign drives, 4.9 %.  Pooled, 7 of 281 benign drives (2.5 %) are false
-warnings of every causal monitor timely on every lifting drive of the families: the 2 % target
-sits at or below what causality allows on this population (above it on dev, just below on the
-held-out sample), while the 104 benign drives the monitor warns today (52.3 %) are mostly not
-forced by this argument.
+Measured 2026-12-18 (stop 21, the sets at their present sizes): held-out (330 drives, 172 s)
+7 of the 199 benign drives have a twin in the ranges, all 7 lift, and for 3 (2 spirals, 1
+ramp: 1.5 %) the twin's deadline is before the divergence; dev (700 drives, 381 s) 23 of
+the 390 benign drives have a twin, 19 twins lift, 11 are forced (10 spirals, 1 ramp): 2.8 %.
+Pooled, 14 of 589 benign drives (2.4 %) are false warnings of every causal monitor timely on
+every lifting drive of the families: on the development set the 2 % target is out of reach of
+any causal monitor, on the held-out sample only just within it (1.5 %, a lower bound), while
+the ~53 % of benign drives the monitor warns today are mostly not forced by this argument.
+(Stop 18, with dev at 160 drives: 4 of 82, 4.9 %.)
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from benchmarks.quality import (
     SWEEPS,
     false_warning_sources,
     point_metrics,
+    report,
     run_levels,
     warning_source,
 )
@@ -96,7 +97,8 @@ def _benign(name: str, family: str, min_load: float) -> DriveRecord:
     return DriveRecord(spec, "", BENIGN, None, min_load, [], "ok", 10.0)
 
 
-def test_point_metrics_band_the_benign_drives_by_their_minimum_load():
+def _five_benign():
+    """Five benign drives, three warned at ours' nominal point (name -> source)."""
     recs = [
         _benign("a", "ramp", 0.25),
         _benign("b", "ramp", 0.35),
@@ -117,6 +119,11 @@ def test_point_metrics_band_the_benign_drives_by_their_minimum_load():
             "first_warning_source": src,
         }
         evals[r.spec.name] = {"results": {OURS: rows}}
+    return recs, evals, i
+
+
+def test_point_metrics_band_the_benign_drives_by_their_minimum_load():
+    recs, evals, i = _five_benign()
     m = point_metrics(recs, evals, OURS, i)
     assert m["false_warning"] == pytest.approx(60.0)
     bands = {(lo, hi): (n, w) for lo, hi, n, w in m["false_warning_by_min_load"]}
@@ -128,4 +135,21 @@ def test_point_metrics_band_the_benign_drives_by_their_minimum_load():
     assert m["false_warning_sources"] == {
         "ROLL_RATIO": {"ramp": 1},
         "TIME_TO_LIFTOFF": {"highway": 1, "ramp": 1},
+    }
+
+
+def test_the_report_prints_the_sources_and_bands_and_keeps_each_false_warnings_start(tmp_path):
+    recs, evals, _i = _five_benign()
+    lines: list[str] = []
+    out = report(recs, evals, tmp_path, False, echo=lines.append, algorithms=(OURS,))
+    text = "\n".join(lines)
+    assert "TIME_TO_LIFTOFF: 2 (highway 1, ramp 1)" in text
+    assert "ROLL_RATIO: 1 (ramp 1)" in text
+    head = next(i for i, ln in enumerate(lines) if "by their minimum inner load" in ln)
+    band_row = lines[head + 2]  # (after the bands' header)
+    assert band_row.split()[1:] == ["100.0%", "0.0%", "nan%", "50.0%"]
+    assert out["nominal"][OURS]["false_warning_first"] == {
+        "a": [1.0, "ROLL_RATIO"],
+        "b": [1.0, "TIME_TO_LIFTOFF"],
+        "d": [1.0, "TIME_TO_LIFTOFF"],
     }
