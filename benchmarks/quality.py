@@ -11,8 +11,12 @@ core's conversion, into a fresh monitor per algorithm and threshold.  Definition
 Prints per algorithm (at its nominal thresholds): lifting drives with WARNING >= 2.5 s
 before liftoff, timely warnings, missed liftoffs, the median and 10th-percentile WARNING
 lead, benign drives with a WARNING, near misses with at least an ADVISORY; the sweep
-(timely rate against false-warning rate) and the comparison target; per lifting drive the
-available lead and each algorithm's lead.  Plots in ``out/quality/``.
+(timely rate against false-warning rate) and the comparison target; each algorithm's benign
+drives with a WARNING by their minimum inner load (how close they came); ours' warned benign
+drives by the first WARNING's source (reason bits: time to liftoff, roll ratio, speed ratio,
+roll excess) and family; per lifting drive the available lead and each algorithm's lead.
+``summary.json`` keeps every point's metrics and, at the nominal point, when and why each
+false warning began.  Plots in ``out/quality/``.
 """
 
 from __future__ import annotations
