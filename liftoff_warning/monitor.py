@@ -158,6 +158,13 @@ class MonitorParams:
     # before). 0.5 / 1 s chosen on the development set (README "Warning quality").
     curvature_accel_weight: float = 0.5
     curvature_accel_tau_s: float = 1.0
+    # Issue 9 (stop 21): a decreasing-radius spiral's curvature keeps rising for 10-20 s and
+    # grows as 1/(R0 - c t), faster than the half-weighted quadratic predicts; a lane change's
+    # rises for under 1.5 s, a clothoid run-in's for its length. Once the curvature has kept
+    # rising on one side for 4 s its acceleration counts in full: dev timely 93.4 -> 94.9 %,
+    # >= 2.5 s with 4 s available 82.3 -> 87.1 %, benign warned 53.1 -> 54.1 % (README).
+    curvature_accel_long_rise_s: float = 4.0
+    curvature_accel_long_weight: float = 1.0
     roll_ratio_min_accel_ratio: float = 0.0
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
@@ -274,6 +281,17 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         "extrapolation (0 = linear)",
     ),
     "curvature_accel_tau_s": (0.05, 30.0, "time constant of the curvature's acceleration (s)"),
+    "curvature_accel_long_rise_s": (
+        0.0,
+        60.0,
+        "once the curvature has kept rising on one side this long, its acceleration's share is "
+        "curvature_accel_long_weight (s; 0 = never)",
+    ),
+    "curvature_accel_long_weight": (
+        0.0,
+        1.0,
+        "share of the curvature's acceleration after curvature_accel_long_rise_s of rise",
+    ),
     "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
     "min_speed_mps": (-10.0, 0.0, "most negative plausible speed (m/s)"),
@@ -944,7 +962,7 @@ class LiftoffMonitor:
                 roll_ref = c * travel
         roll_ratio = side * (roll - lean) / roll_ref if roll_ref else math.nan
         excess = side * (roll - expected)
-        ttl = self._time_to_liftoff(v, kappa, a_lift, a_rigid)
+        ttl = self._time_to_liftoff(v, kappa, a_lift, a_rigid, now)
 
         # A roll near the liftoff roll without the lateral acceleration to cause it is a
         # start-up transient, a bank or a mounting error, not the first phase of rollover.
@@ -1216,7 +1234,7 @@ class LiftoffMonitor:
         return _OK, "margins OK", 0
 
     def _time_to_liftoff(
-        self, v: float, kappa: float, a_lift: float, a_rigid: float | None = None
+        self, v: float, kappa: float, a_lift: float, a_rigid: float | None = None, now: float = -INF
     ) -> float:
         """Time until speed meets the liftoff speed, extrapolating speed and curvature trends.
 
@@ -1241,7 +1259,10 @@ class LiftoffMonitor:
         # kappa(tau) = k + kr tau + ka tau^2: the curvature's acceleration while it grows
         ka = 0.0
         if p.curvature_accel_weight > 0.0 and kr > 0.0:
-            ka = 0.5 * p.curvature_accel_weight * max(side * self._curv_rate.rate, 0.0)
+            w = p.curvature_accel_weight
+            if 0.0 < p.curvature_accel_long_rise_s <= now - self._rise_since:
+                w = p.curvature_accel_long_weight
+            ka = 0.5 * w * max(side * self._curv_rate.rate, 0.0)
         # Quick bound: even the largest speed and curvature within the horizon stay below.
         v_hi = max(v, v + vr * horizon)
         k_hi = min(max(k, k + (kr + ka * horizon) * horizon), kmax)

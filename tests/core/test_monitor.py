@@ -238,8 +238,11 @@ def _along(table, curvature, until_s: float, params=None, v: float = 20.0):
         yield t, mon.on_imu(t, v * curvature(t), 0.0)
 
 
-def _ttl_along(table, weight: float, curvature, until_s: float) -> float:
-    evs = list(_along(table, curvature, until_s, MonitorParams(curvature_accel_weight=weight)))
+def _ttl_along(table, weight: float, curvature, until_s: float, **params) -> float:
+    """Time to liftoff at ``until_s`` with the curvature's acceleration weighted ``weight``
+    (throughout: the long-rise weight off unless ``params`` set it)."""
+    p = MonitorParams(curvature_accel_weight=weight, curvature_accel_long_rise_s=0.0)
+    evs = list(_along(table, curvature, until_s, replace(p, **params)))
     assert evs
     return evs[-1][1].time_to_liftoff_s
 
@@ -260,6 +263,40 @@ def test_ttl_of_a_decreasing_radius_spiral_uses_the_curvature_acceleration(table
     half = _ttl_along(table, 0.5, kappa, t_lift - truth)
     assert linear > truth + 3.0  # the bias being corrected
     assert truth < half < linear - 1.0
+
+
+def _spiral(table, big_r: float, t_lift: float, v: float = 20.0):
+    """Curvature of a radius falling linearly in time from ``big_r`` to the liftoff radius at
+    ``t_lift`` (a decreasing-radius spiral at constant speed ``v``)."""
+    rate = (big_r - _radius_of_liftoff(table, v)) / t_lift
+    return lambda t: 1.0 / (big_r - rate * t)
+
+
+def test_a_long_rise_counts_the_curvature_acceleration_in_full(table):
+    """Once the curvature has kept rising for curvature_accel_long_rise_s (4 s; a lane change
+    rises for under 1.5 s) its acceleration counts with weight 1: on a spiral 3 s before
+    liftoff (9 s of rise) the prediction comes closer to the truth than the half weight's
+    (measured 4.43 against 5.12 s; linear 6.52 s), still not earlier than the truth."""
+    kappa = _spiral(table, 500.0, 12.0)
+    truth = 3.0
+    half = _ttl_along(table, 0.5, kappa, 12.0 - truth)
+    p = MonitorParams()
+    assert p.curvature_accel_long_rise_s == 4.0 and p.curvature_accel_long_weight == 1.0
+    full = _ttl_along(table, 0.5, kappa, 12.0 - truth, curvature_accel_long_rise_s=4.0)
+    assert truth < full < half - 0.5
+    assert_allclose(full, _ttl_along(table, 1.0, kappa, 12.0 - truth), atol=1e-9)
+
+
+@pytest.mark.parametrize("until_s", [2.0, 3.0, 3.9])
+def test_a_rise_shorter_than_the_long_rise_keeps_the_half_weight(table, until_s):
+    """A steep spiral (liftoff 6 s into it, 300 m down): before 4 s of rise the time to
+    liftoff is the half weight's, to the bit; after it the full weight's is shorter."""
+    kappa = _spiral(table, 300.0, 6.0)
+    default = next(reversed(list(_along(table, kappa, until_s))))[1].time_to_liftoff_s
+    assert math.isfinite(default)
+    assert default == _ttl_along(table, 0.5, kappa, until_s)
+    later = next(reversed(list(_along(table, kappa, 4.1))))[1].time_to_liftoff_s
+    assert later < _ttl_along(table, 0.5, kappa, 4.1) - 0.2
 
 
 def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
