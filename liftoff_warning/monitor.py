@@ -285,7 +285,7 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         0.0,
         60.0,
         "once the curvature has kept rising on one side this long, its acceleration's share is "
-        "curvature_accel_long_weight (s; 0 = never)",
+        "curvature_accel_long_weight (s; 0 = never; none with curvature_accel_weight 0)",
     ),
     "curvature_accel_long_weight": (
         0.0,
@@ -1240,7 +1240,8 @@ class LiftoffMonitor:
 
         ``a_lift`` is the (compliance-corrected) liftoff lateral acceleration at the current
         curvature, ``a_rigid`` the rigid model's there (the correction's ratio is kept at
-        the extrapolated curvatures).
+        the extrapolated curvatures); ``now`` is the evaluation's time, against which the
+        curvature's rise is timed (``curvature_accel_long_rise_s``).
         """
         scale = a_lift / a_rigid if a_rigid else 1.0
         side = 1 if kappa >= 0 else -1
