@@ -1234,7 +1234,7 @@ class LiftoffMonitor:
         return _OK, "margins OK", 0
 
     def _time_to_liftoff(
-        self, v: float, kappa: float, a_lift: float, a_rigid: float | None = None, now: float = -INF
+        self, v: float, kappa: float, a_lift: float, a_rigid: float, now: float
     ) -> float:
         """Time until speed meets the liftoff speed, extrapolating speed and curvature trends.
 

@@ -238,13 +238,18 @@ def _along(table, curvature, until_s: float, params=None, v: float = 20.0):
         yield t, mon.on_imu(t, v * curvature(t), 0.0)
 
 
+def _ttl_at(table, curvature, until_s: float, params=None) -> float:
+    """Time to liftoff of the last evaluation along ``_along`` up to ``until_s``."""
+    evs = list(_along(table, curvature, until_s, params))
+    assert evs
+    return evs[-1][1].time_to_liftoff_s
+
+
 def _ttl_along(table, weight: float, curvature, until_s: float, **params) -> float:
     """Time to liftoff at ``until_s`` with the curvature's acceleration weighted ``weight``
     (throughout: the long-rise weight off unless ``params`` set it)."""
     p = MonitorParams(curvature_accel_weight=weight, curvature_accel_long_rise_s=0.0)
-    evs = list(_along(table, curvature, until_s, replace(p, **params)))
-    assert evs
-    return evs[-1][1].time_to_liftoff_s
+    return _ttl_at(table, curvature, until_s, replace(p, **params))
 
 
 def test_ttl_of_a_decreasing_radius_spiral_uses_the_curvature_acceleration(table):
@@ -292,10 +297,10 @@ def test_a_rise_shorter_than_the_long_rise_keeps_the_half_weight(table, until_s)
     """A steep spiral (liftoff 6 s into it, 300 m down): before 4 s of rise the time to
     liftoff is the half weight's, to the bit; after it the full weight's is shorter."""
     kappa = _spiral(table, 300.0, 6.0)
-    default = next(reversed(list(_along(table, kappa, until_s))))[1].time_to_liftoff_s
+    default = _ttl_at(table, kappa, until_s)
     assert math.isfinite(default)
     assert default == _ttl_along(table, 0.5, kappa, until_s)
-    later = next(reversed(list(_along(table, kappa, 4.1))))[1].time_to_liftoff_s
+    later = _ttl_at(table, kappa, 4.1)
     assert later < _ttl_along(table, 0.5, kappa, 4.1) - 0.2
 
 
