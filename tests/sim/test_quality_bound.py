@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from benchmarks.quality_bound import RATIO_RANGE, twin_of
+from benchmarks.quality_bound import CLOTHOID_ARC, RATIO_RANGE, run_in_end_m, twin_of
 from liftoff_sim.population import (
     SUPERELEVATION_RANGE,
     _liftoff_speed,
@@ -24,8 +24,16 @@ from liftoff_sim.population import (
 )
 
 SPECS = {s.name: s for s in sample_population("heldout")}
-# A level constant-speed ramp, a banked braking ramp, a banked spiral.
-NAMES = ("heldout-0223-ramp", "heldout-0015-ramp", "heldout-0234-spiral")
+# A level constant-speed ramp, a banked braking ramp, a banked spiral; an S-curve, a
+# roundabout entered braking and a highway curve (a clothoid into the first arc).
+NAMES = (
+    "heldout-0223-ramp",
+    "heldout-0015-ramp",
+    "heldout-0234-spiral",
+    "heldout-0039-s-curve",
+    "heldout-0073-roundabout",
+    "heldout-0116-highway",
+)
 
 
 def _distance(speed, t_s: float) -> float:
@@ -51,11 +59,7 @@ def test_twin_is_the_same_drive_until_the_divergence(name):
         assert_allclose(bank_profile(twin, road_t)(s), bank_profile(spec, road)(s), atol=1e-9)
     # Where j's run-in ends (at or after t_d: a braking ramp's speed parts first) the twin's
     # curvature keeps growing to a tighter arc.
-    p = dict(spec.params)
-    if spec.family == "ramp":
-        s_end = p["entry_speed_mps"] * p["approach_s"] + p["clothoid_m"]
-    else:
-        s_end = p["speed_mps"] * p["approach_s"] + 30.0 + p["spiral_m"]
+    s_end = run_in_end_m(spec)
     assert s_end >= s_d - 1e-6
     later = np.linspace(s_end + 5.0, s_end + 20.0, 50)
     assert np.all(np.abs(road_t.curvature(later)) > np.abs(road.curvature(later)) + 1e-5)
@@ -71,17 +75,30 @@ def test_twin_is_inside_the_family_ranges(name):
         assert 40.0 <= r <= 150.0 and 40.0 <= p["clothoid_m"] <= 140.0
         v0 = math.sqrt(v * v + 2 * p["brake_mps2"] * 0.8 * p["clothoid_m"])
         assert_allclose(p["entry_speed_mps"], v0, rtol=1e-9)  # the family's entry-speed rule
-    else:
+    elif twin.family == "spiral":
         r, v = p["end_radius_m"], p["speed_mps"]
         assert 40.0 <= r <= 100.0 and 120.0 <= p["spiral_m"] <= 260.0
+    else:
+        key, r_lo, clo_hi = CLOTHOID_ARC[twin.family]
+        r, v = p[key], p["speed_mps"]
+        assert r_lo <= r < dict(spec.params)[key] and p["clothoid_m"] <= clo_hi
+        assert p["clothoid_m"] * r == pytest.approx(
+            dict(spec.params)["clothoid_m"] * dict(spec.params)[key]
+        )
     assert v <= 30.0
+    if twin.family == "s-curve":  # the family's speed rule: 0.95 of the tighter arc's
+        r = min(r, p["radius2_m"])
+        v = v / 0.95
     ratio = v / _liftoff_speed(twin.trailer(), r, twin.hand, twin.bank_rad)
-    assert RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
+    if twin.family == "highway":  # a highway curve's speed does not depend on the load
+        assert ratio >= RATIO_RANGE[0]
+    else:
+        assert RATIO_RANGE[0] <= ratio <= RATIO_RANGE[1]
     lo, hi = SUPERELEVATION_RANGE
     assert lo <= math.tan(twin.bank_rad) <= hi
 
 
 def test_drives_without_a_run_in_have_no_twin():
     for spec in SPECS.values():
-        if spec.family not in ("ramp", "spiral"):
+        if spec.family not in ("ramp", "spiral", *CLOTHOID_ARC):
             assert twin_of(spec) is None
