@@ -28,7 +28,6 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -48,7 +47,8 @@ from liftoff_sim.population import (
     sample_population,
 )
 from liftoff_warning import samples
-from liftoff_warning.monitor import PARAM_RANGES, Level, LiftoffMonitor, MonitorParams
+from liftoff_warning.monitor import Level, LiftoffMonitor, MonitorParams
+from liftoff_warning.operating_point import NOMINAL_WARNING_ACCEL_RATIO, at_operating_point
 from liftoff_warning.peers import PEERS
 from liftoff_warning.reasons import Reason
 from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
@@ -66,40 +66,13 @@ SWEEPS: dict[str, tuple[float, ...]] = {
     "ttr": (1 / 10, 1 / 7, 1 / 5, 1 / 3.5, 1 / 2.5, 1 / 1.8, 1 / 1.2, 1 / 0.8, 1 / 0.5),
 }
 #: Nominal points (as a user would set them: the same ratios as ours).
-NOMINAL = {OURS: 0.64, "static-threshold": 0.64, "ltr": 0.64, "ttr": 1 / 3.5}
+NOMINAL = {
+    OURS: NOMINAL_WARNING_ACCEL_RATIO,
+    "static-threshold": 0.64,
+    "ltr": 0.64,
+    "ttr": 1 / 3.5,
+}
 ALGORITHMS = (OURS, "static-threshold", "ltr", "ttr")
-BASE_WARNING_ACCEL_RATIO = 0.64
-
-
-def ours_params(warning_accel_ratio: float, base: MonitorParams | None = None) -> MonitorParams:
-    """The monitor's parameters with every threshold moved by ``warning / 0.64``.
-
-    Speed ratios scale with its square root (lateral acceleration goes with speed squared),
-    roll ratios with it (capped just under their range's top), times to liftoff inversely.
-    """
-    b = MonitorParams() if base is None else base
-    c = warning_accel_ratio / BASE_WARNING_ACCEL_RATIO
-    r = math.sqrt(c)
-    # A roll ratio pushed past its range's top (twice the liftoff roll: reached, if at all,
-    # only after liftoff) stays just under it, in order: that level's roll is out of reach.
-    top = PARAM_RANGES["critical_roll_ratio"][1]
-    p = replace(
-        b,
-        advisory_speed_ratio=b.advisory_speed_ratio * r,
-        warning_speed_ratio=b.warning_speed_ratio * r,
-        critical_speed_ratio=b.critical_speed_ratio * r,
-        advisory_roll_ratio=min(b.advisory_roll_ratio * c, top - 0.02),
-        warning_roll_ratio=min(b.warning_roll_ratio * c, top - 0.01),
-        critical_roll_ratio=min(b.critical_roll_ratio * c, top),
-        advisory_ttl_s=b.advisory_ttl_s / c,
-        warning_ttl_s=b.warning_ttl_s / c,
-        critical_ttl_s=b.critical_ttl_s / c,
-        ttl_horizon_s=max(b.ttl_horizon_s, b.advisory_ttl_s / c),
-        ttl_min_speed_ratio=min(b.ttl_min_speed_ratio * r, 1.0),
-        ttl_rise_min_speed_ratio=min(b.ttl_rise_min_speed_ratio * r, 1.0),
-    )
-    p.validate()
-    return p
 
 
 def read_inputs(path: str) -> list[tuple[int, int, list[float]]]:
@@ -170,7 +143,7 @@ def make_monitor(
 ) -> LiftoffMonitor:
     """A fresh monitor of ``algorithm`` at WARNING threshold ``threshold``."""
     if algorithm == OURS:
-        return LiftoffMonitor(table, ours_params(threshold, base))
+        return LiftoffMonitor(table, at_operating_point(threshold, base))
     return PEERS[algorithm](table, threshold)
 
 
@@ -512,7 +485,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     for ratio in SWEEPS[OURS]:  # the sweep moves every threshold: each point must be valid
         try:
-            ours_params(ratio, MonitorParams(**base_kw))
+            at_operating_point(ratio, MonitorParams(**base_kw))
         except ValueError as exc:
             print(
                 f"quality: --param with the sweep's WARNING ratio {ratio}: {exc}", file=sys.stderr

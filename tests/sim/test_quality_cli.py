@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.quality import OURS, SWEEPS, main, ours_params
+from benchmarks.quality import OURS, SWEEPS, main
 from liftoff_warning.monitor import PARAM_RANGES, MonitorParams
+from liftoff_warning.operating_point import at_operating_point
 
 
 @pytest.mark.parametrize(
@@ -50,14 +51,14 @@ def test_the_sweep_keeps_roll_levels_in_range_and_order_where_they_pass_its_top(
     user's ``--param`` (a CRITICAL roll ratio of 0.9 passes it at the sweep's 1.45)."""
     top = PARAM_RANGES["critical_roll_ratio"][1]
     base = MonitorParams(advisory_roll_ratio=0.76, warning_roll_ratio=0.8, critical_roll_ratio=0.9)
-    last = ours_params(SWEEPS[OURS][-1], base)
+    last = at_operating_point(SWEEPS[OURS][-1], base)
     assert (last.advisory_roll_ratio, last.warning_roll_ratio, last.critical_roll_ratio) == (
         top - 0.02,
         top - 0.01,
         top,
     )
-    nominal = ours_params(0.64, base)
+    nominal = at_operating_point(0.64, base)
     assert nominal.critical_roll_ratio == pytest.approx(0.9)  # unscaled at the nominal point
     for ratio in SWEEPS[OURS]:
-        p = ours_params(ratio, base)  # validates
+        p = at_operating_point(ratio, base)  # validates
         assert p.advisory_roll_ratio < p.warning_roll_ratio < p.critical_roll_ratio <= top
