@@ -289,8 +289,9 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
     ),
     "curvature_accel_long_weight": (
         0.0,
-        1.0,
-        "share of the curvature's acceleration after curvature_accel_long_rise_s of rise",
+        3.0,
+        "share of the curvature's acceleration after curvature_accel_long_rise_s of rise "
+        "(above 1: the higher-order growth of a spiral's 1/(R0 - c t))",
     ),
     "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),

@@ -20,6 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from liftoff_warning.cliargs import add_param_argument
+
 PROG = "liftoff-fleet"
 
 
@@ -50,14 +52,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE.csv",
         help="CSV with columns glob,trailer: first glob matching the path or file name wins",
     )
-    p.add_argument(
-        "--param",
-        dest="params",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="monitor parameter (as liftoff-replay --param)",
-    )
+    add_param_argument(p, "monitor parameter (as liftoff-replay --param)")
     p.add_argument("--topic-map", metavar="ROLE=TOPIC,...", help="as liftoff-replay --topic-map")
     p.add_argument("--heartbeat", type=float, default=1.0, metavar="S", help="as liftoff-replay")
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR")

@@ -29,6 +29,7 @@ from liftoff_model.cli import add_trailer_arguments
 from liftoff_model.errors import report
 from liftoff_warning.calibration import CalibrationError, CalibrationParams
 from liftoff_warning.calibration.report import estimate_to_dict
+from liftoff_warning.cliargs import add_param_argument
 from liftoff_warning.monitor import PARAM_CHOICES, MonitorParams
 from liftoff_warning.service import (
     CalibrationMode,
@@ -87,13 +88,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("bag", help="rosbag2 .mcap file")
     add_trailer_arguments(p, None, "PRESET|FILE.toml|TABLE.json", "trailer, offline only")
-    p.add_argument(
-        "--param",
-        dest="params",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="monitor parameter (as the node's -p NAME:=VALUE); also the node's "
+    add_param_argument(
+        p,
+        "monitor parameter (as the node's -p NAME:=VALUE); also the node's "
         "calibration=off|advise|apply, trailer_id=ID, roll_bias=RAD",
     )
     p.add_argument(

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from liftoff_model.errors import LiftoffError, report
+from liftoff_warning.cliargs import add_param_argument
 from liftoff_warning.operating_point import (
     NOMINAL_WARNING_ACCEL_RATIO,
     OPERATING_POINT_RANGE,
@@ -54,14 +55,7 @@ def _parser() -> argparse.ArgumentParser:
         f"(released {NOMINAL_WARNING_ACCEL_RATIO}; higher = later and fewer warnings)",
     )
     p.add_argument("--format", choices=FORMATS, default="yaml")
-    p.add_argument(
-        "--param",
-        dest="params",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="start from this monitor parameter value (as liftoff-replay --param)",
-    )
+    add_param_argument(p, "start from this monitor parameter value (as liftoff-replay --param)")
     p.add_argument("--quality", metavar="SUMMARY.json", help="make quality's summary.json")
     p.add_argument(
         "--node-name",
