@@ -163,8 +163,14 @@ class MonitorParams:
     # rises for under 1.5 s, a clothoid run-in's for its length. Once the curvature has kept
     # rising on one side for 4 s its acceleration counts in full: dev timely 93.4 -> 94.9 %,
     # >= 2.5 s with 4 s available 82.3 -> 87.1 %, benign warned 53.1 -> 54.1 % (README).
+    # Stop 22: where the curvature's shape kappa'' kappa / kappa'^2 (2 on a spiral, 0 on a
+    # clothoid; from values lagged alike) reaches 1.8, weight 1.5: kappa + kappa' tau +
+    # 0.75 kappa'' tau^2 meets the spiral's 1/(R0 - c t) where the curvature is 1.5 times
+    # the present (weight 2 there warned bags/ramp-correct-loaded-right); dev timely 94.9 ->
+    # 95.9 %, >= 2.5 s with 4 s available 87.1 -> 90.3 %, benign warned 54.1 -> 54.4 %.
     curvature_accel_long_rise_s: float = 4.0
-    curvature_accel_long_weight: float = 1.0
+    curvature_accel_long_weight: float = 1.5
+    curvature_accel_long_min_shape: float = 1.8
     roll_ratio_min_accel_ratio: float = 0.0
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
@@ -291,7 +297,13 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         0.0,
         3.0,
         "share of the curvature's acceleration after curvature_accel_long_rise_s of rise "
-        "(above 1: the higher-order growth of a spiral's 1/(R0 - c t))",
+        "(above 1 only where curvature_accel_long_min_shape is reached; 1 elsewhere)",
+    ),
+    "curvature_accel_long_min_shape": (
+        0.0,
+        2.0,
+        "a long weight above 1 counts only where the curvature's shape kappa'' kappa / "
+        "kappa'^2 reaches this (2 on a decreasing-radius spiral, 0 on a clothoid; 0 = always)",
     ),
     "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
@@ -494,6 +506,10 @@ class LiftoffMonitor:
         self._speed = _Trend()
         self._curv = _Trend()
         self._curv_rate = _Trend()  # its rate's trend: the curvature's acceleration
+        # The curvature and its rate delayed as much as that acceleration is (the shape
+        # kappa'' kappa / kappa'^2 from values of one instant, not of three).
+        self._curv_lagged = _Trend()
+        self._curv_rate_lagged = _Trend()
         self._rise_since = INF  # since when the curvature has kept rising on one side
         self._rise_side = 0
         self._roll = _Trend()
@@ -779,7 +795,11 @@ class LiftoffMonitor:
         kappa = w * v / max(v, vmin) ** 2
         self._curv.update(kappa, stamp, p.curvature_filter_tau_s, p.trend_filter_tau_s)
         if p.curvature_accel_weight > 0.0:
-            self._curv_rate.update(self._curv.rate, stamp, 0.0, p.curvature_accel_tau_s)
+            tau_a = p.curvature_accel_tau_s
+            self._curv_rate.update(self._curv.rate, stamp, 0.0, tau_a)
+            tau_k = tau_a + p.trend_filter_tau_s
+            self._curv_lagged.update(self._curv.value, stamp, tau_k, tau_k)
+            self._curv_rate_lagged.update(self._curv.rate, stamp, tau_a, tau_a)
         k = self._curv.value
         side = 1 if k >= 0 else -1
         if abs(k) > p.straight_curvature_per_m and side * self._curv.rate > 0.0:
@@ -1264,7 +1284,16 @@ class LiftoffMonitor:
             w = p.curvature_accel_weight
             if 0.0 < p.curvature_accel_long_rise_s <= now - self._rise_since:
                 w = p.curvature_accel_long_weight
-            ka = 0.5 * w * max(side * self._curv_rate.rate, 0.0)
+            kacc = max(side * self._curv_rate.rate, 0.0)
+            # A weight above 1 is for a spiral's shape (kappa'' kappa / kappa'^2 = 2), not a
+            # clothoid's (0) whose kappa'' is noise: below the shape threshold, weight 1.
+            # The shape from the curvature and its rate lagged as kappa'' is (one instant).
+            if w > 1.0:
+                k_l = side * self._curv_lagged.value
+                kr_l = side * self._curv_rate_lagged.value
+                if not kacc * k_l >= p.curvature_accel_long_min_shape * kr_l * kr_l:
+                    w = 1.0
+            ka = 0.5 * w * kacc
         # Quick bound: even the largest speed and curvature within the horizon stay below.
         v_hi = max(v, v + vr * horizon)
         k_hi = min(max(k, k + (kr + ka * horizon) * horizon), kmax)

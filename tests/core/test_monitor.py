@@ -279,17 +279,64 @@ def _spiral(table, big_r: float, t_lift: float, v: float = 20.0):
 
 def test_a_long_rise_counts_the_curvature_acceleration_in_full(table):
     """Once the curvature has kept rising for curvature_accel_long_rise_s (4 s; a lane change
-    rises for under 1.5 s) its acceleration counts with weight 1: on a spiral 3 s before
-    liftoff (9 s of rise) the prediction comes closer to the truth than the half weight's
-    (measured 4.43 against 5.12 s; linear 6.52 s), still not earlier than the truth."""
+    rises for under 1.5 s) its acceleration counts with the long weight (here pinned at 1):
+    on a spiral 3 s before liftoff (9 s of rise) the prediction comes closer to the truth than
+    the half weight's (measured 4.43 against 5.12 s; linear 6.52 s), still not earlier than
+    the truth."""
     kappa = _spiral(table, 500.0, 12.0)
     truth = 3.0
     half = _ttl_along(table, 0.5, kappa, 12.0 - truth)
-    p = MonitorParams()
-    assert p.curvature_accel_long_rise_s == 4.0 and p.curvature_accel_long_weight == 1.0
-    full = _ttl_along(table, 0.5, kappa, 12.0 - truth, curvature_accel_long_rise_s=4.0)
+    assert MonitorParams().curvature_accel_long_rise_s == 4.0
+    full = _ttl_along(
+        table,
+        0.5,
+        kappa,
+        12.0 - truth,
+        curvature_accel_long_rise_s=4.0,
+        curvature_accel_long_weight=1.0,
+    )
     assert truth < full < half - 0.5
     assert_allclose(full, _ttl_along(table, 1.0, kappa, 12.0 - truth), atol=1e-9)
+
+
+W1 = MonitorParams(curvature_accel_long_weight=1.0)
+
+
+@pytest.mark.parametrize("left_s", [4.0, 3.0, 2.0, 1.0])
+def test_a_spirals_shape_raises_the_weight_after_the_long_rise(table, left_s):
+    """Defaults (long weight 1.5 where kappa'' kappa / kappa'^2 >= 1.8): on the spiral the
+    shape, from the curvature and its rate lagged as kappa'' is, reads 2 (the spiral's own,
+    exactly 1/(R0 - c t)); the prediction is shorter than weight 1's and still not earlier
+    than the truth (9 s in: 3.99 s against weight 1's 4.43 s, truth 3 s).  With the three values of
+    three different instants the shape read 1.49 there and the weight fell back to 1."""
+    kappa = _spiral(table, 500.0, 12.0)
+    until = 12.0 - left_s
+    default = _ttl_at(table, kappa, until)
+    w1 = _ttl_at(table, kappa, until, W1)
+    assert left_s < default < w1 - 0.05 * left_s
+    mon = LiftoffMonitor(table)
+    for t, _ev in _along(table, kappa, until):
+        mon.on_speed(t, 20.0)
+        mon.on_imu(t, 20.0 * kappa(t), 0.0)
+    shape = mon._curv_rate.rate * mon._curv_lagged.value / mon._curv_rate_lagged.value**2
+    assert_allclose(shape, 2.0, atol=0.1)
+
+
+def test_a_curve_not_shaped_like_a_spiral_keeps_weight_1(table):
+    """A curvature growing as a + b t + c t^2 (shape 0.3 at 8 s: kappa'' from noise or a
+    gentle tightening, not a spiral) keeps weight 1 after the long rise, to the bit; with the
+    shape test off (curvature_accel_long_min_shape 0) weight 1.5 would shorten the prediction
+    (3.48 against 3.59 s)."""
+    k_lift = 1.0 / _radius_of_liftoff(table, 20.0)
+
+    def kappa(t: float) -> float:
+        return k_lift * (0.05 + 0.06 * t + 0.002 * t * t)
+
+    default = _ttl_at(table, kappa, 8.0)
+    assert math.isfinite(default)
+    assert default == _ttl_at(table, kappa, 8.0, W1)
+    ungated = _ttl_at(table, kappa, 8.0, MonitorParams(curvature_accel_long_min_shape=0.0))
+    assert ungated < default - 0.1
 
 
 @pytest.mark.parametrize("until_s", [2.0, 3.0, 3.9])
