@@ -101,6 +101,17 @@ def _time_at(dist_m: float, v0: float, va: float, b: float) -> float:
     return (v0 - math.sqrt(v0 * v0 - 2.0 * b * dist_m)) / b
 
 
+def run_in_end_m(spec: DriveSpec) -> float:
+    """Path distance at which the first curve's run-in ends (the clothoid into the arc, m)."""
+    p = dict(spec.params)
+    if spec.family == "ramp":
+        return p["entry_speed_mps"] * p["approach_s"] + p["clothoid_m"]
+    if spec.family == "spiral":
+        return p["speed_mps"] * p["approach_s"] + 30.0 + p["spiral_m"]
+    v0 = p["entry_speed_mps"] if spec.family == "roundabout" else p["speed_mps"]
+    return v0 * p["approach_s"] + p["clothoid_m"]
+
+
 def _ramp_twin(spec: DriveSpec) -> tuple[DriveSpec, float] | None:
     p = dict(spec.params)
     v0, va, b = p["entry_speed_mps"], p["arc_speed_mps"], p["brake_mps2"]
@@ -130,7 +141,7 @@ def _ramp_twin(spec: DriveSpec) -> tuple[DriveSpec, float] | None:
 def _spiral_twin(spec: DriveSpec) -> tuple[DriveSpec, float] | None:
     p = dict(spec.params)
     v, r1, r2, ls = p["speed_mps"], p["start_radius_m"], p["end_radius_m"], p["spiral_m"]
-    t_d = p["approach_s"] + (30.0 + ls) / v
+    t_d = run_in_end_m(spec) / v  # constant speed
     best: tuple[float, DriveSpec] | None = None
     for r_t in np.linspace(r2 * 0.98, 40.0, 120):
         ls_t = ls * (r1 - r_t) / (r1 - r2)  # the same radius rate
@@ -153,17 +164,6 @@ CLOTHOID_ARC = {
     "roundabout": ("radius_m", 20.0, 25.0),
     "highway": ("radius_m", 300.0, 150.0),
 }
-
-
-def run_in_end_m(spec: DriveSpec) -> float:
-    """Path distance at which the first curve's run-in ends (the clothoid into the arc, m)."""
-    p = dict(spec.params)
-    if spec.family == "ramp":
-        return p["entry_speed_mps"] * p["approach_s"] + p["clothoid_m"]
-    if spec.family == "spiral":
-        return p["speed_mps"] * p["approach_s"] + 30.0 + p["spiral_m"]
-    v0 = p["entry_speed_mps"] if spec.family == "roundabout" else p["speed_mps"]
-    return v0 * p["approach_s"] + p["clothoid_m"]
 
 
 def _time_to_cover(spec: DriveSpec, dist_m: float) -> float:

@@ -417,7 +417,7 @@ class _Input:
 
 @dataclass
 class _Trend:
-    """Low-pass value and filtered derivative on irregular stamps."""
+    """Low-pass value and filtered derivative on irregular stamps (``tau_rate`` 0: value only)."""
 
     value: float = math.nan
     rate: float = 0.0
@@ -433,8 +433,9 @@ class _Trend:
         alpha = 1.0 - math.exp(-dt / tau) if tau > 0 else 1.0
         prev = self.value
         self.value = prev + alpha * (x - prev)
-        beta = 1.0 - math.exp(-dt / tau_rate)
-        self.rate += beta * ((self.value - prev) / dt - self.rate)
+        if tau_rate > 0:  # (0: a low-pass value only, no derivative kept)
+            beta = 1.0 - math.exp(-dt / tau_rate)
+            self.rate += beta * ((self.value - prev) / dt - self.rate)
         self.stamp = t
 
 
@@ -798,8 +799,8 @@ class LiftoffMonitor:
             tau_a = p.curvature_accel_tau_s
             self._curv_rate.update(self._curv.rate, stamp, 0.0, tau_a)
             tau_k = tau_a + p.trend_filter_tau_s
-            self._curv_lagged.update(self._curv.value, stamp, tau_k, tau_k)
-            self._curv_rate_lagged.update(self._curv.rate, stamp, tau_a, tau_a)
+            self._curv_lagged.update(self._curv.value, stamp, tau_k, 0.0)
+            self._curv_rate_lagged.update(self._curv.rate, stamp, tau_a, 0.0)
         k = self._curv.value
         side = 1 if k >= 0 else -1
         if abs(k) > p.straight_curvature_per_m and side * self._curv.rate > 0.0:

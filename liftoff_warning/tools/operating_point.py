@@ -83,15 +83,13 @@ def measured_at(summary_path: str, ratio: float) -> dict[str, Any]:
     raise OperatingPointError(f"{path}: ratio {ratio:g} is not a swept point ({swept})")
 
 
-def _measured_lines(m: dict[str, Any]) -> list[str]:
-    def pct(key: str) -> str:
-        return f"{m[key]:.1f} %"
-
-    return [
+def _measured_line(m: dict[str, Any]) -> str:
+    return (
         f"measured by make quality on the {m['set']} set at this point: "
-        f"timely {pct('timely')}, >= 2.5 s when 4 s available {pct('lead_ge_2_5_avail_ge_4')}, "
-        f"missed {pct('missed')}, benign drives with a WARNING {pct('false_warning')}",
-    ]
+        f"timely {m['timely']:.1f} %, >= 2.5 s when 4 s available "
+        f"{m['lead_ge_2_5_avail_ge_4']:.1f} %, missed {m['missed']:.1f} %, "
+        f"benign drives with a WARNING {m['false_warning']:.1f} %"
+    )
 
 
 def render(values: dict[str, float], fmt: str, node_name: str, comments: list[str]) -> str:
@@ -118,12 +116,11 @@ def run(argv: Sequence[str] | None) -> str:
         f"{NOMINAL_WARNING_ACCEL_RATIO} (make quality's sweep); {len(SCALED_PARAMS)} parameters"
     ]
     if args.quality:
-        measured = _measured_lines(measured_at(args.quality, args.ratio))
+        measured = _measured_line(measured_at(args.quality, args.ratio))
         if args.format == "yaml":
-            comments += measured
+            comments.append(measured)
         else:
-            for line in measured:
-                print(line, file=sys.stderr)
+            print(measured, file=sys.stderr)
     return render(scaled_values(params), args.format, args.node_name, comments)
 
 

@@ -7,6 +7,7 @@ loading the tool's parameter file: tests/ros/test_operating_point_node.py).
 
 from __future__ import annotations
 
+import json
 import math
 import shlex
 
@@ -102,7 +103,7 @@ def test_the_tool_prints_what_make_quality_measured_there(tmp_path, capsys):
         "missed": 0.0,
         "false_warning": 31.2,
     }
-    summary.write_text(f'{{"set": "heldout", "metrics": {{"ours": [{point}]}}}}'.replace("'", '"'))
+    summary.write_text(json.dumps({"set": "heldout", "metrics": {"ours": [point]}}))
     text = run(["1.0", "--quality", str(summary)])
     assert "# measured by make quality on the heldout set at this point: timely 68.4 %" in text
     assert "benign drives with a WARNING 31.2 %" in text
