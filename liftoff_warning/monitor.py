@@ -168,9 +168,24 @@ class MonitorParams:
     # 0.75 kappa'' tau^2 meets the spiral's 1/(R0 - c t) where the curvature is 1.5 times
     # the present (weight 2 there warned bags/ramp-correct-loaded-right); dev timely 94.9 ->
     # 95.9 %, >= 2.5 s with 4 s available 87.1 -> 90.3 %, benign warned 54.1 -> 54.4 %.
+    # Stop 24: the acceleration's part raises the extrapolated curvature no further than
+    # 1 / 30 m (a decreasing-radius curve ends at a road's design radius; truck roads' loop
+    # ramps and spirals are rarely tighter, roundabouts' 15-25 m are reached by clothoids);
+    # beyond, the linear extrapolation alone. It lets weight 2, exact for the spiral at
+    # twice the present curvature, no longer warn bags/ramp-correct-loaded-right (a spiral to
+    # 50 m at 8.4 m/s that would lift only if it went on to 19 m): dev timely 95.9 -> 98.5 %,
+    # >= 2.5 s with 4 s available 90.3 -> 98.4 %, benign warned 54.4 -> 55.4 % (README).
     curvature_accel_long_rise_s: float = 4.0
-    curvature_accel_long_weight: float = 1.5
+    curvature_accel_long_weight: float = 2.0
     curvature_accel_long_min_shape: float = 1.8
+    curvature_accel_min_radius_m: float = 30.0
+    # Stop 24: a falling speed is extrapolated for at most 1 s, then held: a driver brakes
+    # to a curve's speed, not to a stop, and braking extrapolated over the 10 s horizon hid a
+    # braked ramp's liftoff until its speed ratio warned (dev-0075: no prediction at all
+    # from 6.6 s, WARNING 2.22 s before liftoff where 2.26 s were due; 2.87 s now). Dev
+    # (0 / 2 / 1 / 0.5 s): timely 98.5 / 99.0 / 99.0 / 99.0 %, benign warned 55.4 / 55.6 /
+    # 56.4 / 57.4 %, curve against 0 +0.97 / +2.13 / +2.13 points (README).
+    braking_horizon_s: float = 1.0
     roll_ratio_min_accel_ratio: float = 0.0
     max_speed_mps: float = 70.0
     min_speed_mps: float = -0.5
@@ -304,6 +319,19 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         2.0,
         "a long weight above 1 counts only where the curvature's shape kappa'' kappa / "
         "kappa'^2 reaches this (2 on a decreasing-radius spiral, 0 on a clothoid; 0 = always)",
+    ),
+    "curvature_accel_min_radius_m": (
+        0.0,
+        1000.0,
+        "the curvature's acceleration raises the extrapolated curvature no further than "
+        "1 / this radius; beyond, the linear extrapolation alone (m; 0 = up to the table's "
+        "smallest radius)",
+    ),
+    "braking_horizon_s": (
+        0.0,
+        60.0,
+        "time to liftoff: a falling speed is extrapolated for at most this long, then held "
+        "(a driver brakes to a curve's speed, not to a stop; s, 0 = over the whole horizon)",
     ),
     "roll_ratio_min_accel_ratio": (0.0, 1.0, "lateral accel ratio needed for roll levels"),
     "max_speed_mps": (1.0, 150.0, "largest plausible speed (m/s)"),
@@ -1263,7 +1291,10 @@ class LiftoffMonitor:
         ``a_lift`` is the (compliance-corrected) liftoff lateral acceleration at the current
         curvature, ``a_rigid`` the rigid model's there (the correction's ratio is kept at
         the extrapolated curvatures); ``now`` is the evaluation's time, against which the
-        curvature's rise is timed (``curvature_accel_long_rise_s``).
+        curvature's rise is timed (``curvature_accel_long_rise_s``).  The speed follows its
+        trend, a falling one for ``braking_horizon_s`` only (then held); the curvature its
+        trend plus, while it grows, the weighted acceleration, whose part ends at
+        ``1 / curvature_accel_min_radius_m`` (then the linear trend alone).
         """
         scale = a_lift / a_rigid if a_rigid else 1.0
         side = 1 if kappa >= 0 else -1
@@ -1274,9 +1305,10 @@ class LiftoffMonitor:
             return INF
         if v * v * k >= a_lift:
             return 0.0
-        if 2 * v * vr * k + v * v * kr <= 0:
-            return INF  # not approaching
         p = self.params
+        t_brake = p.braking_horizon_s if vr < 0.0 and p.braking_horizon_s > 0.0 else INF
+        if 2 * v * vr * k + v * v * kr <= 0 and not (t_brake < INF and kr > 0.0):
+            return INF  # not approaching (nor, the braking held to t_brake, later)
         horizon = p.ttl_horizon_s
         kmax = self.table.max_curvature_per_m
         # kappa(tau) = k + kr tau + ka tau^2: the curvature's acceleration while it grows
@@ -1301,13 +1333,23 @@ class LiftoffMonitor:
         if v_hi * v_hi * k_hi < 0.9 * a_lift:
             return INF
 
+        # The acceleration's part ends at the radius a decreasing-radius curve ends at
+        # (a road's design radius): from there the linear extrapolation alone.
+        k_cap = kmax
+        if ka > 0.0 and p.curvature_accel_min_radius_m > 0.0:
+            k_cap = min(kmax, 1.0 / p.curvature_accel_min_radius_m)
+
+        def curvature(tau: float) -> float:
+            kk = k + (kr + ka * tau) * tau
+            if kk > k_cap:
+                kk = max(k_cap, k + kr * tau)
+            return 0.0 if kk < 0.0 else (kmax if kk > kmax else kk)
+
         def excess(tau: float, a_l: float) -> float:
-            vv = v + vr * tau
+            vv = v + vr * (tau if tau < t_brake else t_brake)
             if vv < 0.0:
                 vv = 0.0
-            kk = k + (kr + ka * tau) * tau
-            kk = 0.0 if kk < 0.0 else (kmax if kk > kmax else kk)
-            return vv * vv * kk - a_l
+            return vv * vv * curvature(tau) - a_l
 
         steps = 20
         hi = INF
@@ -1331,7 +1373,7 @@ class LiftoffMonitor:
                     lo = mid
                 if hi - lo < 1e-3:
                     break
-            kk = min(max(k + (kr + ka * hi) * hi, 1e-12), kmax)
+            kk = max(curvature(hi), 1e-12)
             tab = self.table
             if isinstance(tab, BankedTable):
                 a_new = tab.accel_limit(kk, side, self._bank_lookup) * scale

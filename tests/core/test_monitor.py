@@ -304,11 +304,13 @@ W1 = MonitorParams(curvature_accel_long_weight=1.0)
 
 @pytest.mark.parametrize("left_s", [4.0, 3.0, 2.0, 1.0])
 def test_a_spirals_shape_raises_the_weight_after_the_long_rise(table, left_s):
-    """Defaults (long weight 1.5 where kappa'' kappa / kappa'^2 >= 1.8): on the spiral the
+    """Defaults (long weight 2 where kappa'' kappa / kappa'^2 >= 1.8): on the spiral the
     shape, from the curvature and its rate lagged as kappa'' is, reads 2 (the spiral's own,
     exactly 1/(R0 - c t)); the prediction is shorter than weight 1's and still not earlier
-    than the truth (9 s in: 3.99 s against weight 1's 4.43 s, truth 3 s).  With the three values of
-    three different instants the shape read 1.49 there and the weight fell back to 1."""
+    than the truth (9 s in: 3.66 s against weight 1.5's 3.99 s and weight 1's 4.43 s, truth
+    3 s; the liftoff radius, 108 m, is far above the 30 m where the acceleration's part
+    ends).  With the three values of three different instants the shape read 1.49 there
+    and the weight fell back to 1."""
     kappa = _spiral(table, 500.0, 12.0)
     until = 12.0 - left_s
     default = _ttl_at(table, kappa, until)
@@ -339,6 +341,29 @@ def test_a_curve_not_shaped_like_a_spiral_keeps_weight_1(table):
     assert ungated < default - 0.1
 
 
+@pytest.mark.parametrize("left_s", [3.0, 2.0])
+def test_the_curvature_acceleration_ends_at_curvature_accel_min_radius(table, left_s):
+    """The acceleration's part raises the extrapolated curvature no further than 1 /
+    curvature_accel_min_radius_m, then the linear extrapolation alone: on the spiral (liftoff
+    radius 108 m) a minimum radius below the liftoff radius changes nothing, to the bit (the
+    default 30 m among them), and one above it leaves exactly the linear prediction (9 s in:
+    6.52 s against 3.66 s), since the curvature then reaches the liftoff curvature on the
+    line.  0 = up to the table's smallest radius."""
+    kappa = _spiral(table, 500.0, 12.0)
+    until = 12.0 - left_s
+    r_lift = _radius_of_liftoff(table, 20.0)
+    assert MonitorParams().curvature_accel_min_radius_m == 30.0 < r_lift
+    default = _ttl_at(table, kappa, until)
+    for radius in (0.0, 0.5 * r_lift, 0.99 * r_lift):
+        p = MonitorParams(curvature_accel_min_radius_m=radius)
+        assert _ttl_at(table, kappa, until, p) == default
+    linear = _ttl_along(table, 0.0, kappa, until)
+    assert linear > default + 1.0
+    for radius in (1.01 * r_lift, 1.5 * r_lift):
+        p = MonitorParams(curvature_accel_min_radius_m=radius)
+        assert_allclose(_ttl_at(table, kappa, until, p), linear, atol=2e-3)
+
+
 @pytest.mark.parametrize("until_s", [2.0, 3.0, 3.9])
 def test_a_rise_shorter_than_the_long_rise_keeps_the_half_weight(table, until_s):
     """A steep spiral (liftoff 6 s into it, 300 m down): before 4 s of rise the time to
@@ -363,6 +388,43 @@ def test_ttl_of_a_clothoid_is_the_linear_extrapolation(table):
     half = _ttl_along(table, 0.5, kappa, 7.0)
     assert_allclose(half, linear, atol=0.05)
     assert_allclose(linear, 3.0, atol=0.6)
+
+
+def _braking_run_in_ttl(table, braking_horizon_s: float, at_s: tuple[float, ...]) -> list[float]:
+    """Time to liftoff at ``at_s`` on a clothoid run-in braked at 3 m/s^2 from 22 to 16 m/s
+    (t = 0-2 s), then held at 16 m/s; the curvature rises linearly from t = 0 to 16 m/s's
+    liftoff curvature at t = 4 s, the truth's liftoff."""
+    k16 = 1.0 / _radius_of_liftoff(table, 16.0)
+
+    def v_of(t: float) -> float:
+        return 22.0 - 3.0 * min(max(t, 0.0), 2.0)
+
+    mon = LiftoffMonitor(table, MonitorParams(braking_horizon_s=braking_horizon_s))
+    out = []
+    for i in range(-200, round(max(at_s) * 100) + 1):
+        t = i / 100
+        mon.on_speed(t, v_of(t))
+        ev = mon.on_imu(t, v_of(t) * k16 * max(t, 0.0) / 4.0, 0.0)
+        if any(abs(t - a) < 1e-9 for a in at_s):
+            out.append(ev.time_to_liftoff_s)
+    return out
+
+
+def test_a_falling_speed_is_extrapolated_for_braking_horizon_s(table):
+    """A driver brakes to a curve's speed, not to a stop: extrapolated over the whole horizon
+    the braking of a run-in braked for 2 s hides its liftoff (no prediction at all 0.5 and
+    1 s in, 3.5 and 3 s before it); held after braking_horizon_s (default 1 s) the
+    prediction is finite and early, not late (measured 2.37 and 2.32 s: the braking here
+    lasts 1.5 and 1 s more), and the shorter, the shorter the braking held (2 s: 2.87,
+    3.34 s; 3 s: 3.51, 4.95 s)."""
+    assert MonitorParams().braking_horizon_s == 1.0
+    at = (0.5, 1.0)
+    assert _braking_run_in_ttl(table, 0.0, at) == [math.inf, math.inf]
+    by_horizon = [_braking_run_in_ttl(table, h, at) for h in (1.0, 2.0, 3.0)]
+    for i, truth in enumerate((3.5, 3.0)):
+        ttl = [row[i] for row in by_horizon]
+        assert ttl[0] < ttl[1] < ttl[2] < math.inf
+        assert truth - 1.5 < ttl[0] < truth
 
 
 #: the filters of the monitor before stop 20 (issue 9), 0.25 / 0.6 s
