@@ -227,15 +227,16 @@ def _radius_of_liftoff(table, v: float) -> float:
     return 0.5 * (lo + hi)
 
 
-def _along(table, curvature, until_s: float, params=None, v: float = 20.0):
-    """(time, evaluation) every 10 ms along a curvature history at constant speed ``v``,
-    the roll at 0 (the roll levels out of play)."""
+def _along(table, curvature, until_s: float, params=None, v=20.0, start_s: float = 0.0):
+    """(time, evaluation) every 10 ms from ``start_s`` along a curvature history at speed
+    ``v`` (m/s, or a function of time), the roll at 0 (the roll levels out of play)."""
+    speed = v if callable(v) else (lambda _t: v)
     mon = LiftoffMonitor(table, params)
-    t = 0.0
+    t = start_s
     while t < until_s - 1e-9:
         t += 0.01
-        mon.on_speed(t, v)
-        yield t, mon.on_imu(t, v * curvature(t), 0.0)
+        mon.on_speed(t, speed(t))
+        yield t, mon.on_imu(t, speed(t) * curvature(t), 0.0)
 
 
 def _ttl_at(table, curvature, until_s: float, params=None) -> float:
@@ -399,15 +400,15 @@ def _braking_run_in_ttl(table, braking_horizon_s: float, at_s: tuple[float, ...]
     def v_of(t: float) -> float:
         return 22.0 - 3.0 * min(max(t, 0.0), 2.0)
 
-    mon = LiftoffMonitor(table, MonitorParams(braking_horizon_s=braking_horizon_s))
-    out = []
-    for i in range(-200, round(max(at_s) * 100) + 1):
-        t = i / 100
-        mon.on_speed(t, v_of(t))
-        ev = mon.on_imu(t, v_of(t) * k16 * max(t, 0.0) / 4.0, 0.0)
-        if any(abs(t - a) < 1e-9 for a in at_s):
-            out.append(ev.time_to_liftoff_s)
-    return out
+    evs = _along(
+        table,
+        lambda t: k16 * max(t, 0.0) / 4.0,
+        max(at_s) + 0.005,
+        MonitorParams(braking_horizon_s=braking_horizon_s),
+        v=v_of,
+        start_s=-2.0,
+    )
+    return [ev.time_to_liftoff_s for t, ev in evs if any(abs(t - a) < 0.005 for a in at_s)]
 
 
 def test_a_falling_speed_is_extrapolated_for_braking_horizon_s(table):
