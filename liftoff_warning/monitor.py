@@ -65,6 +65,9 @@ AnyTable = LiftoffTable | BankedTable
 _BIAS_MAX_ACCEL_MPS2 = 0.3
 #: curvature at which a straight looks up a side's liftoff roll (1/m; the first table node)
 _TINY_CURVATURE = 1e-12
+#: relative curvature gain that ends a forgiven pause in the long rise (a spiral's rise gains
+#: it within a fraction of a second; an arc's noise does not)
+_LONG_RISE_GAIN = 0.03
 #: least outward roll travel from the static lean to the liftoff roll the roll ratio uses (rad)
 _MIN_ROLL_TRAVEL_RAD = 1e-4
 
@@ -179,6 +182,14 @@ class MonitorParams:
     curvature_accel_long_weight: float = 2.0
     curvature_accel_long_min_shape: float = 1.8
     curvature_accel_min_radius_m: float = 30.0
+    # Stop 25: the long rise ended at the first sample whose curvature trend turned down, so
+    # the yaw-rate noise on a slow spiral's rise started it again (dev-0206: 403 -> 95 m at
+    # 19.7 m/s, the rise restarted 3.8 s into the spiral and reached 4 s only 2.4 s before
+    # liftoff). A pause of at most 0.5 s is forgiven once the curvature has gained 3 % over
+    # its value where the pause began (an arc's plateau never does): dev timely 99.0 ->
+    # 99.5 %, >= 2.5 s with 4 s available 98.4 -> 100 %, benign warned 56.4 -> 56.4 %,
+    # curve +0.23 points (README).
+    curvature_accel_long_tolerance_s: float = 0.5
     # Stop 24: a falling speed is extrapolated for at most 1 s, then held: a driver brakes
     # to a curve's speed, not to a stop, and braking extrapolated over the 10 s horizon hid a
     # braked ramp's liftoff until its speed ratio warned (dev-0075: no prediction at all
@@ -319,6 +330,14 @@ PARAM_RANGES: dict[str, tuple[float, float, str]] = {
         2.0,
         "a long weight above 1 counts only where the curvature's shape kappa'' kappa / "
         "kappa'^2 reaches this (2 on a decreasing-radius spiral, 0 on a clothoid; 0 = always)",
+    ),
+    "curvature_accel_long_tolerance_s": (
+        0.0,
+        10.0,
+        "a pause in the curvature's rise at most this long does not end the long rise "
+        "(curvature_accel_long_rise_s) if the curvature then gains "
+        f"{_LONG_RISE_GAIN:.0%} over its value where the pause began (s; 0 = the first "
+        "sample not rising ends it)",
     ),
     "curvature_accel_min_radius_m": (
         0.0,
@@ -541,6 +560,12 @@ class LiftoffMonitor:
         self._curv_rate_lagged = _Trend()
         self._rise_since = INF  # since when the curvature has kept rising on one side
         self._rise_side = 0
+        # the long rise (curvature_accel_long_rise_s): since when, on which side, and a pause
+        # in it being forgiven (since when, the curvature where it began)
+        self._long_since = INF
+        self._long_side = 0
+        self._pause_since = INF
+        self._pause_kappa = 0.0
         self._roll = _Trend()
         self._ay = _Trend()
         self._compliance = 1.0
@@ -836,6 +861,26 @@ class LiftoffMonitor:
                 self._rise_since, self._rise_side = stamp, side
         else:
             self._rise_since, self._rise_side = INF, 0
+        # The long rise (curvature_accel_long_rise_s): a pause in the rise no longer than
+        # curvature_accel_long_tolerance_s is forgiven once the curvature has gained
+        # _LONG_RISE_GAIN over its value where the pause began (noise on a spiral's rise,
+        # not an arc's plateau, which never gains it).
+        off = abs(k) > p.straight_curvature_per_m
+        rising = off and side * self._curv.rate > 0.0
+        if not off or side != self._long_side:
+            self._pause_since = INF
+            self._long_since, self._long_side = (stamp, side) if rising else (INF, 0)
+        elif self._pause_since < INF:
+            if stamp - self._pause_since >= p.curvature_accel_long_tolerance_s:
+                self._pause_since = INF
+                self._long_since, self._long_side = (stamp, side) if rising else (INF, 0)
+            elif rising and abs(k) >= self._pause_kappa * (1.0 + _LONG_RISE_GAIN):
+                self._pause_since = INF
+        elif not rising:
+            if p.curvature_accel_long_tolerance_s > 0.0:
+                self._pause_since, self._pause_kappa = stamp, abs(k)
+            else:
+                self._long_since, self._long_side = INF, 0
 
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> tuple[str, Reason]:
@@ -1315,7 +1360,7 @@ class LiftoffMonitor:
         ka = 0.0
         if p.curvature_accel_weight > 0.0 and kr > 0.0:
             w = p.curvature_accel_weight
-            if 0.0 < p.curvature_accel_long_rise_s <= now - self._rise_since:
+            if 0.0 < p.curvature_accel_long_rise_s <= now - self._long_since:
                 w = p.curvature_accel_long_weight
             kacc = max(side * self._curv_rate.rate, 0.0)
             # A weight above 1 is for a spiral's shape (kappa'' kappa / kappa'^2 = 2), not a

@@ -365,6 +365,56 @@ def test_the_curvature_acceleration_ends_at_curvature_accel_min_radius(table, le
         assert_allclose(_ttl_at(table, kappa, until, p), linear, atol=2e-3)
 
 
+def _paused(kappa, at_s: float, pause_s: float, depth: float, hold: bool):
+    """``kappa`` with a pause in its rise at ``at_s``: for ``pause_s`` the curvature is
+    ``depth`` lower, then either rises on where it was (``hold`` False: a dip, noise on a
+    rise) or goes on from where it paused, ``pause_s`` later (``hold`` True: an arc between
+    two spirals)."""
+
+    def paused(t: float) -> float:
+        if t < at_s:
+            return kappa(t)
+        if t < at_s + pause_s:
+            return (1.0 - depth) * kappa(at_s if hold else t)
+        return kappa(t - pause_s if hold else t)
+
+    return paused
+
+
+TOLERANT = MonitorParams(curvature_accel_long_tolerance_s=0.5)
+
+
+def test_a_dip_in_a_spirals_rise_is_forgiven_within_the_tolerance(table):
+    """The spiral dips 10 % for 0.3 s 6 s in (noise: the curvature's trend turns down): with
+    no tolerance (curvature_accel_long_tolerance_s 0, the monitor before stop 25) the long rise
+    starts again after the dip, and 3 s before liftoff, 2.7 s into the new rise, the
+    prediction is the half weight's (measured 5.18 s); with 0.5 s the dip is forgiven once
+    the curvature has gained 3 % over its value where the dip began, and the prediction is
+    the undipped spiral's within 0.1 s (3.74 against 3.66 s; truth 3 s)."""
+    kappa = _spiral(table, 500.0, 12.0)
+    dipped = _paused(kappa, 6.0, 0.3, 0.10, hold=False)
+    strict = MonitorParams(curvature_accel_long_tolerance_s=0.0)
+    undipped = _ttl_at(table, kappa, 9.0, strict)
+    assert _ttl_at(table, kappa, 9.0, TOLERANT) == undipped
+    forgiven = _ttl_at(table, dipped, 9.0, TOLERANT)
+    assert_allclose(forgiven, undipped, atol=0.1)
+    restarted = _ttl_at(table, dipped, 9.0, strict)
+    assert restarted > forgiven + 1.0
+    assert_allclose(restarted, _ttl_along(table, 0.5, dipped, 9.0), atol=1e-9)
+
+
+@pytest.mark.parametrize("hold_s", [0.6, 1.0])
+def test_an_arc_between_two_spirals_ends_the_long_rise(table, hold_s):
+    """The curvature dips 10 % and is held (an arc) for longer than the tolerance: it never
+    gains the 3 %, the long rise ends, and the prediction 3 s after the arc is the one with
+    no tolerance, to the bit."""
+    arc = _paused(_spiral(table, 500.0, 12.0), 6.0, hold_s, 0.10, hold=True)
+    until = 9.0 + hold_s
+    strict = MonitorParams(curvature_accel_long_tolerance_s=0.0)
+    assert math.isfinite(_ttl_at(table, arc, until, strict))
+    assert _ttl_at(table, arc, until, TOLERANT) == _ttl_at(table, arc, until, strict)
+
+
 @pytest.mark.parametrize("until_s", [2.0, 3.0, 3.9])
 def test_a_rise_shorter_than_the_long_rise_keeps_the_half_weight(table, until_s):
     """A steep spiral (liftoff 6 s into it, 300 m down): before 4 s of rise the time to
