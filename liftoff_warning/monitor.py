@@ -487,6 +487,39 @@ class _Trend:
 
 
 @dataclass
+class _Rise:
+    """Since when the curvature has kept rising on one side (``since``: INF while it does
+    not).  A pause in the rise of at most ``tolerance_s`` is forgiven once the curvature has
+    gained :data:`_LONG_RISE_GAIN` over its value where the pause began (noise on a spiral's
+    rise; an arc's plateau and a lane change's falling half never gain it); tolerance 0: the
+    first sample not rising ends the rise."""
+
+    since: float = INF
+    side: int = 0
+    pause_since: float = INF
+    pause_kappa: float = 0.0
+
+    def update(
+        self, k_abs: float, side: int, off: bool, rising: bool, t: float, tolerance_s: float
+    ) -> None:
+        """One curvature sample: ``|kappa|``, its side, off the straight, rising there."""
+        if not off or side != self.side:
+            self.pause_since = INF
+            self.since, self.side = (t, side) if rising else (INF, 0)
+        elif self.pause_since < INF:
+            if t - self.pause_since >= tolerance_s:
+                self.pause_since = INF
+                self.since, self.side = (t, side) if rising else (INF, 0)
+            elif rising and k_abs >= self.pause_kappa * (1.0 + _LONG_RISE_GAIN):
+                self.pause_since = INF
+        elif not rising:
+            if tolerance_s > 0.0:
+                self.pause_since, self.pause_kappa = t, k_abs
+            else:
+                self.since, self.side = INF, 0
+
+
+@dataclass
 class MonitorStats:
     """Counters for diagnostics."""
 
@@ -558,14 +591,8 @@ class LiftoffMonitor:
         # kappa'' kappa / kappa'^2 from values of one instant, not of three).
         self._curv_lagged = _Trend()
         self._curv_rate_lagged = _Trend()
-        self._rise_since = INF  # since when the curvature has kept rising on one side
-        self._rise_side = 0
-        # the long rise (curvature_accel_long_rise_s): since when, on which side, and a pause
-        # in it being forgiven (since when, the curvature where it began)
-        self._long_since = INF
-        self._long_side = 0
-        self._pause_since = INF
-        self._pause_kappa = 0.0
+        self._rise = _Rise()  # the rise gate's (ttl_rise_s): no pause forgiven
+        self._long_rise = _Rise()  # curvature_accel_long_rise_s's
         self._roll = _Trend()
         self._ay = _Trend()
         self._compliance = 1.0
@@ -856,31 +883,10 @@ class LiftoffMonitor:
             self._curv_rate_lagged.update(self._curv.rate, stamp, tau_a, 0.0)
         k = self._curv.value
         side = 1 if k >= 0 else -1
-        if abs(k) > p.straight_curvature_per_m and side * self._curv.rate > 0.0:
-            if side != self._rise_side:
-                self._rise_since, self._rise_side = stamp, side
-        else:
-            self._rise_since, self._rise_side = INF, 0
-        # The long rise (curvature_accel_long_rise_s): a pause in the rise no longer than
-        # curvature_accel_long_tolerance_s is forgiven once the curvature has gained
-        # _LONG_RISE_GAIN over its value where the pause began (noise on a spiral's rise,
-        # not an arc's plateau, which never gains it).
         off = abs(k) > p.straight_curvature_per_m
         rising = off and side * self._curv.rate > 0.0
-        if not off or side != self._long_side:
-            self._pause_since = INF
-            self._long_since, self._long_side = (stamp, side) if rising else (INF, 0)
-        elif self._pause_since < INF:
-            if stamp - self._pause_since >= p.curvature_accel_long_tolerance_s:
-                self._pause_since = INF
-                self._long_since, self._long_side = (stamp, side) if rising else (INF, 0)
-            elif rising and abs(k) >= self._pause_kappa * (1.0 + _LONG_RISE_GAIN):
-                self._pause_since = INF
-        elif not rising:
-            if p.curvature_accel_long_tolerance_s > 0.0:
-                self._pause_since, self._pause_kappa = stamp, abs(k)
-            else:
-                self._long_since, self._long_side = INF, 0
+        self._rise.update(abs(k), side, off, rising, stamp, 0.0)
+        self._long_rise.update(abs(k), side, off, rising, stamp, p.curvature_accel_long_tolerance_s)
 
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> tuple[str, Reason]:
@@ -1294,7 +1300,7 @@ class LiftoffMonitor:
         p = self.params
         cur = self._level if self._level != _UNAVAILABLE else _OK
         gate = p.ttl_min_speed_ratio
-        if now - self._rise_since >= p.ttl_rise_s:
+        if now - self._rise.since >= p.ttl_rise_s:
             gate = p.ttl_rise_min_speed_ratio
         ttl_gate = speed_ratio >= gate
         since = self._ttl_since
@@ -1360,7 +1366,7 @@ class LiftoffMonitor:
         ka = 0.0
         if p.curvature_accel_weight > 0.0 and kr > 0.0:
             w = p.curvature_accel_weight
-            if 0.0 < p.curvature_accel_long_rise_s <= now - self._long_since:
+            if 0.0 < p.curvature_accel_long_rise_s <= now - self._long_rise.since:
                 w = p.curvature_accel_long_weight
             kacc = max(side * self._curv_rate.rate, 0.0)
             # A weight above 1 is for a spiral's shape (kappa'' kappa / kappa'^2 = 2), not a
