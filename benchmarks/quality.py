@@ -163,6 +163,24 @@ def configured_trailer(rec: DriveRecord, tyres: str = "thesis") -> Any:
     return with_typical(tr, *TYPICAL_TYRE_FIELDS) if tyres == "typical" else tr
 
 
+def drive_row(trace: LevelTrace, t_lift: float | None) -> dict[str, Any]:
+    """One algorithm's result on one drive at one threshold, from its levels: ADVISORY and
+    WARNING ever, the first WARNING's time and source, and on a lifting drive (``t_lift``)
+    the lead, CRITICAL open at liftoff (missed) and the CRITICAL lead."""
+    ts, lv, first_s, first_code = trace
+    row: dict[str, Any] = {
+        "advisory": q.ever_at_least(lv, q.ADVISORY),
+        "warning": q.ever_at_least(lv, q.WARNING),
+        "first_warning_s": first_s,
+        "first_warning_source": None if first_s is None else warning_source(first_code),
+    }
+    if t_lift is not None:
+        row["lead"] = q.lead_s(ts, lv, t_lift)
+        row["missed"] = q.missed(ts, lv, t_lift)
+        row["critical_lead"] = q.lead_s(ts, lv, t_lift, q.CRITICAL)
+    return row
+
+
 def evaluate_drive(
     job: tuple[dict[str, Any], dict[str, Any] | None, tuple[str, ...], str],
 ) -> dict[str, Any]:
@@ -185,18 +203,7 @@ def evaluate_drive(
         rows = []
         for thr in SWEEPS[alg]:
             tab = ours_table if alg == OURS else table
-            ts, lv, first_s, first_code = run_levels(make_monitor(alg, thr, tab, base), msgs)
-            row: dict[str, Any] = {
-                "advisory": q.ever_at_least(lv, q.ADVISORY),
-                "warning": q.ever_at_least(lv, q.WARNING),
-                "first_warning_s": first_s,
-                "first_warning_source": None if first_s is None else warning_source(first_code),
-            }
-            if t_lift is not None:
-                row["lead"] = q.lead_s(ts, lv, t_lift)
-                row["missed"] = q.missed(ts, lv, t_lift)
-                row["critical_lead"] = q.lead_s(ts, lv, t_lift, q.CRITICAL)
-            rows.append(row)
+            rows.append(drive_row(run_levels(make_monitor(alg, thr, tab, base), msgs), t_lift))
         res["results"][alg] = rows
     res["wall_s"] = time.perf_counter() - t0
     res["messages"] = len(msgs)
