@@ -210,6 +210,25 @@ def evaluate_drive(
     return res
 
 
+def evaluate_all(
+    fn: Callable[[Any], dict[str, Any]], jobs: Sequence[Any], processes: int
+) -> dict[str, Any]:
+    """``fn`` on every job (a drive each), in ``processes`` spawned workers (1: in this
+    process): ``{drive name: fn's result}``."""
+    evals: dict[str, Any] = {}
+    if processes > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(processes) as pool:
+            for res in pool.imap_unordered(fn, jobs, chunksize=4):
+                evals[res["name"]] = res
+    else:
+        for job in jobs:
+            res = fn(job)
+            evals[res["name"]] = res
+    return evals
+
+
 # ======================================================================================
 # Aggregation
 # ======================================================================================
@@ -524,17 +543,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(f"unknown algorithms {unknown}; known: {', '.join(ALGORITHMS)}")
     jobs = [(_meta_of(r), base_kw or None, algs, args.tyres) for r in recs]
     t1 = time.perf_counter()
-    evals: dict[str, Any] = {}
-    if args.processes > 1:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(args.processes) as pool:
-            for res in pool.imap_unordered(evaluate_drive, jobs, chunksize=4):
-                evals[res["name"]] = res
-    else:
-        for j in jobs:
-            res = evaluate_drive(j)
-            evals[res["name"]] = res
+    evals = evaluate_all(evaluate_drive, jobs, args.processes)
     t_eval = time.perf_counter() - t1
     out = Path(args.out) / (args.set if args.tyres == "thesis" else f"{args.set}-{args.tyres}")
     summary = report(recs, evals, out, not args.no_plots, algorithms=algs)

@@ -31,6 +31,7 @@ from benchmarks.quality import (
     SWEEPS,
     configured_trailer,
     drive_row,
+    evaluate_all,
     make_monitor,
     point_metrics,
     read_inputs,
@@ -156,17 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from dataclasses import asdict
 
     jobs = [(asdict(r), variants, args.tyres) for r in recs]
-    evals: dict[str, Any] = {}
-    if args.processes > 1:
-        import multiprocessing as mp
-
-        with mp.get_context("spawn").Pool(args.processes) as pool:
-            for res in pool.imap_unordered(evaluate_variants, jobs, chunksize=4):
-                evals[res["name"]] = res
-    else:
-        for job in jobs:
-            res = evaluate_variants(job)
-            evals[res["name"]] = res
+    evals = evaluate_all(evaluate_variants, jobs, args.processes)
     out = report(recs, evals, labels)
     if args.json:
         with open(args.json, "w") as f:
