@@ -240,13 +240,21 @@ def point_metrics(
     recs: Sequence[DriveRecord], evals: dict[str, Any], alg: str, i: int
 ) -> dict[str, Any]:
     """Metrics of one algorithm at its ``i``-th swept threshold."""
-    lift = [r for r in recs if r.label == LIFTING]
-    benign = [r for r in recs if r.label == BENIGN]
-    near = [r for r in recs if r.label == NEAR_MISS]
 
     def row(r: DriveRecord) -> dict[str, Any]:
         out: dict[str, Any] = evals[r.spec.name]["results"][alg][i]
         return out
+
+    return metrics_of_rows(recs, row, SWEEPS[alg][i])
+
+
+def metrics_of_rows(
+    recs: Sequence[DriveRecord], row: Callable[[DriveRecord], dict[str, Any]], threshold: float
+) -> dict[str, Any]:
+    """The metrics of one algorithm at one threshold, from each drive's :func:`drive_row`."""
+    lift = [r for r in recs if r.label == LIFTING]
+    benign = [r for r in recs if r.label == BENIGN]
+    near = [r for r in recs if r.label == NEAR_MISS]
 
     leads = [row(r)["lead"] for r in lift]
     avail = [q.available_lead_s(r.liftoff_time_s or 0.0, r.curvature_onsets_s) for r in lift]
@@ -254,7 +262,7 @@ def point_metrics(
     long_ = [(ld, a) for ld, a in zip(leads, avail, strict=True) if a >= 4.0]
     lv = np.array([-math.inf if ld is None else ld for ld in leads])
     return {
-        "threshold": SWEEPS[alg][i],
+        "threshold": threshold,
         "lead_ge_2_5": _pct([ld is not None and ld >= 2.5 for ld in leads]),
         "timely": _pct(timely),
         "lead_ge_2_5_avail_ge_4": _pct([ld is not None and ld >= 2.5 for ld, _ in long_]),

@@ -28,12 +28,11 @@ from typing import Any
 from benchmarks.quality import (
     NOMINAL,
     OURS,
-    SWEEPS,
     configured_trailer,
     drive_row,
     evaluate_all,
     make_monitor,
-    point_metrics,
+    metrics_of_rows,
     read_inputs,
     run_levels,
 )
@@ -44,8 +43,6 @@ from liftoff_warning.replay.cli import ReplayError, parse_monitor_params
 from liftoff_warning.service import banks_for
 
 DEFAULTS = "defaults"
-#: the index of ours' nominal point in its sweep (``point_metrics`` reads rows by index)
-NOMINAL_INDEX = SWEEPS[OURS].index(NOMINAL[OURS])
 
 Variant = tuple[str, dict[str, Any]]
 
@@ -74,24 +71,26 @@ def evaluate_variants(job: tuple[dict[str, Any], list[Variant], str]) -> dict[st
     trailer = configured_trailer(rec, tyres)
     table = build_table(trailer)
     msgs = read_inputs(rec.bag)
+    tables: dict[tuple[float, ...] | None, Any] = {None: table}  # by bank axis, built once
     results: dict[str, Any] = {}
     for label, kw in variants:
         base = MonitorParams(**kw) if kw else None
         banks = banks_for(base.bank_source) if base is not None else None
-        tab = table if banks is None else build_table(trailer, banks_rad=banks)
-        monitor = make_monitor(OURS, NOMINAL[OURS], tab, base)
+        if banks not in tables:
+            tables[banks] = build_table(trailer, banks_rad=banks)
+        monitor = make_monitor(OURS, NOMINAL[OURS], tables[banks], base)
         results[label] = drive_row(run_levels(monitor, msgs), rec.liftoff_time_s)
     return {"name": rec.spec.name, "results": results}
 
 
 def metrics_of(recs: Sequence[Any], evals: dict[str, Any], label: str) -> dict[str, Any]:
     """``make quality``'s nominal-point metrics of one parameter set."""
-    rows: dict[str, Any] = {}
-    for r in recs:
-        at = [None] * len(SWEEPS[OURS])
-        at[NOMINAL_INDEX] = evals[r.spec.name]["results"][label]
-        rows[r.spec.name] = {"results": {OURS: at}}
-    return point_metrics(recs, rows, OURS, NOMINAL_INDEX)
+
+    def row(r: Any) -> dict[str, Any]:
+        out: dict[str, Any] = evals[r.spec.name]["results"][label]
+        return out
+
+    return metrics_of_rows(recs, row, NOMINAL[OURS])
 
 
 def report(recs: Sequence[Any], evals: dict[str, Any], labels: Sequence[str]) -> dict[str, Any]:

@@ -883,10 +883,11 @@ class LiftoffMonitor:
             self._curv_rate_lagged.update(self._curv.rate, stamp, tau_a, 0.0)
         k = self._curv.value
         side = 1 if k >= 0 else -1
-        off = abs(k) > p.straight_curvature_per_m
+        k_abs = abs(k)
+        off = k_abs > p.straight_curvature_per_m
         rising = off and side * self._curv.rate > 0.0
-        self._rise.update(abs(k), side, off, rising, stamp, 0.0)
-        self._long_rise.update(abs(k), side, off, rising, stamp, p.curvature_accel_long_tolerance_s)
+        self._rise.update(k_abs, side, off, rising, stamp, 0.0)
+        self._long_rise.update(k_abs, side, off, rising, stamp, p.curvature_accel_long_tolerance_s)
 
     # -- evaluation -----------------------------------------------------------------------
     def _unavailable_reason(self, now: float) -> tuple[str, Reason]:

@@ -59,7 +59,8 @@ def test_the_nominal_rows_are_make_qualitys(two_drives):
     for r in recs:
         ours = quality_variants.evaluate_variants((asdict(r), [("defaults", {}), same], "thesis"))
         full = quality.evaluate_drive((asdict(r), None, (quality.OURS,), "thesis"))
-        nominal = full["results"][quality.OURS][quality_variants.NOMINAL_INDEX]
+        i = quality.SWEEPS[quality.OURS].index(quality.NOMINAL[quality.OURS])
+        nominal = full["results"][quality.OURS][i]
         assert ours["results"]["defaults"] == nominal
         assert ours["results"]["same"] == nominal
 
