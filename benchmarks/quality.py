@@ -549,7 +549,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     unknown = [a for a in algs if a not in SWEEPS]
     if unknown:
         ap.error(f"unknown algorithms {unknown}; known: {', '.join(ALGORITHMS)}")
-    jobs = [(_meta_of(r), base_kw or None, algs, args.tyres) for r in recs]
+    jobs = [(meta_of(r), base_kw or None, algs, args.tyres) for r in recs]
     t1 = time.perf_counter()
     evals = evaluate_all(evaluate_drive, jobs, args.processes)
     t_eval = time.perf_counter() - t1
@@ -578,7 +578,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-def _meta_of(r: DriveRecord) -> dict[str, Any]:
+def meta_of(r: DriveRecord) -> dict[str, Any]:
+    """A drive's record as the plain dict a spawned worker is sent (rebuilt there by
+    ``liftoff_sim.population``)."""
     from dataclasses import asdict
 
     return asdict(r)

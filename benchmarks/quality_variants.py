@@ -28,10 +28,12 @@ from typing import Any
 from benchmarks.quality import (
     NOMINAL,
     OURS,
+    TYRES,
     configured_trailer,
     drive_row,
     evaluate_all,
     make_monitor,
+    meta_of,
     metrics_of_rows,
     read_inputs,
     run_levels,
@@ -138,7 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=[],
         help="LABEL:NAME=VALUE[,NAME=VALUE...] (repeatable; the defaults always come first)",
     )
-    ap.add_argument("--tyres", default="thesis", choices=("thesis", "typical"))
+    ap.add_argument("--tyres", default="thesis", choices=TYRES)
     ap.add_argument("--json", default=None, help="write the metrics per set to this file")
     args = ap.parse_args(argv)
     try:  # every set checked before anything is simulated
@@ -153,9 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     recs = run_population(sample_population(args.set, args.n), args.cache, args.processes, None)
     print(f"{args.set} set: {len(recs)} drives; {len(variants)} parameter sets at ours' nominal")
-    from dataclasses import asdict
-
-    jobs = [(asdict(r), variants, args.tyres) for r in recs]
+    jobs = [(meta_of(r), variants, args.tyres) for r in recs]
     evals = evaluate_all(evaluate_variants, jobs, args.processes)
     out = report(recs, evals, labels)
     if args.json:

@@ -503,20 +503,22 @@ class _Rise:
         self, k_abs: float, side: int, off: bool, rising: bool, t: float, tolerance_s: float
     ) -> None:
         """One curvature sample: ``|kappa|``, its side, off the straight, rising there."""
-        if not off or side != self.side:
-            self.pause_since = INF
-            self.since, self.side = (t, side) if rising else (INF, 0)
-        elif self.pause_since < INF:
-            if t - self.pause_since >= tolerance_s:
-                self.pause_since = INF
-                self.since, self.side = (t, side) if rising else (INF, 0)
-            elif rising and k_abs >= self.pause_kappa * (1.0 + _LONG_RISE_GAIN):
+        paused = self.pause_since < INF
+        if not off or side != self.side or (paused and t - self.pause_since >= tolerance_s):
+            self._restart(t, side, rising)
+        elif paused:
+            if rising and k_abs >= self.pause_kappa * (1.0 + _LONG_RISE_GAIN):
                 self.pause_since = INF
         elif not rising:
             if tolerance_s > 0.0:
                 self.pause_since, self.pause_kappa = t, k_abs
             else:
-                self.since, self.side = INF, 0
+                self._restart(t, side, False)
+
+    def _restart(self, t: float, side: int, rising: bool) -> None:
+        """No pause; a rise from ``t`` on ``side`` if the curvature rises there, else none."""
+        self.pause_since = INF
+        self.since, self.side = (t, side) if rising else (INF, 0)
 
 
 @dataclass
